@@ -1,0 +1,1 @@
+//! Arm motions and the safety envelope; backends: sim (Dynamixel later).

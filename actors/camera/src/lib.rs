@@ -1,0 +1,1 @@
+//! Depth frames and the S1 smart-camera UDP source.

@@ -1,0 +1,1 @@
+//! Finger steps, limits and load; backends: sim (Dynamixel later).

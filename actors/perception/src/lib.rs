@@ -1,0 +1,1 @@
+//! S0 perception (RANSAC table, organized connected components, edges, centroid): not built yet.

@@ -1,0 +1,220 @@
+//! The actor harness: node, shutdown, heartbeat and the serving event loop.
+
+use std::cell::{Cell, OnceCell};
+use std::time::{Duration, Instant};
+
+use iceoryx2::config::Config;
+use iceoryx2::prelude::*;
+use serde::de::DeserializeOwned;
+use temper_protocol::PROTOCOL_VERSION;
+use temper_protocol::control::{ActorKind, Heartbeat, HeartbeatTopic};
+
+use crate::channel::{ControlSender, Role, Wakeable};
+use crate::shutdown::Shutdown;
+use crate::{Domain, RuntimeError, logging};
+
+/// How often an actor says it is alive.
+pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(500);
+
+/// What every actor is started with (`temper actor <kind> --domain … --rig … --config …`).
+#[derive(Debug, Clone)]
+pub struct ActorArgs {
+    /// The iceoryx2 domain prefix of the run.
+    pub domain: String,
+    /// The rig this actor belongs to (a learner: the rig it drives).
+    pub rig: String,
+    /// The actor's configuration as JSON; `None` = defaults.
+    pub config: Option<String>,
+    /// The protocol version to speak: [`PROTOCOL_VERSION`] unless a test pretends to be a
+    /// build of another version.
+    pub protocol_version: u32,
+}
+
+impl ActorArgs {
+    /// Arguments for `rig` in `domain` with default configuration.
+    pub fn new(domain: &str, rig: &str) -> Self {
+        Self {
+            domain: domain.into(),
+            rig: rig.into(),
+            config: None,
+            protocol_version: PROTOCOL_VERSION,
+        }
+    }
+
+    /// Parses the configuration (defaults when absent). Unknown fields are an error that names
+    /// them, if `C` denies unknown fields.
+    pub fn parse_config<C: DeserializeOwned + Default>(&self) -> Result<C, RuntimeError> {
+        match &self.config {
+            None => Ok(C::default()),
+            Some(json) => {
+                serde_json::from_str(json).map_err(|e| RuntimeError::Config(e.to_string()))
+            }
+        }
+    }
+}
+
+/// What a serving actor's wake-up handler wants next.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Flow {
+    /// Keep serving.
+    Continue,
+    /// Leave the event loop.
+    Stop,
+}
+
+/// One actor process's connection to its domain.
+pub struct Actor {
+    kind: ActorKind,
+    rig: String,
+    version: u32,
+    config: Config,
+    shutdown: Shutdown,
+    heartbeat: OnceCell<ControlSender<HeartbeatTopic>>,
+    heartbeat_seq: Cell<u64>,
+    last_heartbeat: Cell<Instant>,
+    // Dropped last: every port above belongs to this node.
+    node: Node<ipc::Service>,
+}
+
+impl Actor {
+    /// Starts an actor: tracing, signal handlers, parent-death signal, and an iceoryx2 node in
+    /// the domain (creating it removes dead nodes' leftovers first).
+    pub fn start(kind: ActorKind, args: &ActorArgs) -> Result<Self, RuntimeError> {
+        logging::init();
+        let shutdown = Shutdown::install()?;
+        Self::with_shutdown(kind, args, shutdown)
+    }
+
+    /// As [`Actor::start`] with a given shutdown flag (no signal handlers; for embedding).
+    pub fn with_shutdown(
+        kind: ActorKind,
+        args: &ActorArgs,
+        shutdown: Shutdown,
+    ) -> Result<Self, RuntimeError> {
+        let config = Domain::new(&args.domain)?.config()?;
+        let name = format!("{}-{}", kind.name(), args.rig);
+        let node = NodeBuilder::new()
+            .name(&NodeName::new(&name).map_err(|e| RuntimeError::ipc("node name", e))?)
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .config(&config)
+            .create::<ipc::Service>()
+            .map_err(|e| RuntimeError::ipc(format!("creating node `{name}`"), e))?;
+        let actor = Self {
+            kind,
+            rig: args.rig.clone(),
+            version: args.protocol_version,
+            config,
+            shutdown,
+            heartbeat: OnceCell::new(),
+            heartbeat_seq: Cell::new(0),
+            last_heartbeat: Cell::new(Instant::now() - HEARTBEAT_PERIOD),
+            node,
+        };
+        let hb = ControlSender::<HeartbeatTopic>::open(&actor, Role::Serve)?;
+        let _ = actor.heartbeat.set(hb);
+        actor.heartbeat();
+        Ok(actor)
+    }
+
+    /// This actor's kind.
+    pub fn kind(&self) -> ActorKind {
+        self.kind
+    }
+
+    /// The rig id (the scope of rig services).
+    pub fn rig(&self) -> &str {
+        &self.rig
+    }
+
+    /// The protocol version this actor speaks.
+    pub fn protocol_version(&self) -> u32 {
+        self.version
+    }
+
+    /// The iceoryx2 node.
+    pub fn node(&self) -> &Node<ipc::Service> {
+        &self.node
+    }
+
+    /// The domain's iceoryx2 configuration.
+    pub fn iox_config(&self) -> &Config {
+        &self.config
+    }
+
+    /// True once SIGINT/SIGTERM arrived or the parent died.
+    pub fn shutdown_requested(&self) -> bool {
+        self.shutdown.requested()
+    }
+
+    /// The shutdown flag.
+    pub fn shutdown(&self) -> &Shutdown {
+        &self.shutdown
+    }
+
+    /// Sends a heartbeat if one is due. Cheap when none is due; every wait of the runtime calls it.
+    pub fn heartbeat(&self) {
+        if self.last_heartbeat.get().elapsed() < HEARTBEAT_PERIOD {
+            return;
+        }
+        self.last_heartbeat.set(Instant::now());
+        let Some(sender) = self.heartbeat.get() else {
+            return;
+        };
+        let seq = self.heartbeat_seq.get();
+        self.heartbeat_seq.set(seq + 1);
+        let hb = Heartbeat {
+            kind: self.kind,
+            rig: self.rig.clone(),
+            pid: std::process::id(),
+            seq,
+        };
+        if let Err(e) = sender.send(&hb) {
+            tracing::warn!("heartbeat not sent: {e}");
+        }
+    }
+
+    /// The event loop of a serving actor: blocks on the listeners of `sources` (no busy loop)
+    /// and calls `on_wake` after each wake-up, with their events drained. `on_wake` then reads
+    /// every receiver with `try_recv`. Returns when `on_wake` says [`Flow::Stop`] or on shutdown.
+    pub fn serve<E: From<RuntimeError>>(
+        &self,
+        sources: &[&dyn Wakeable],
+        mut on_wake: impl FnMut() -> Result<Flow, E>,
+    ) -> Result<(), E> {
+        let waitset = WaitSetBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| RuntimeError::ipc("creating waitset", e))?;
+        let mut guards = Vec::with_capacity(sources.len());
+        for s in sources {
+            guards.push(
+                waitset
+                    .attach_notification(s.listener())
+                    .map_err(|e| RuntimeError::ipc("attaching listener", e))?,
+            );
+        }
+        // The tick bounds every wait, so shutdown and heartbeats are never starved.
+        let _tick = waitset
+            .attach_interval(Duration::from_millis(100))
+            .map_err(|e| RuntimeError::ipc("tick", e))?;
+        loop {
+            // An interrupted wait (a signal) returns early; the flag below decides.
+            let _ = waitset.wait_and_process_once_with_timeout(
+                |_| CallbackProgression::Continue,
+                Duration::from_millis(100),
+            );
+            for s in sources {
+                s.listener()
+                    .try_wait(|_| {})
+                    .map_err(|e| RuntimeError::ipc("draining listener", e))?;
+            }
+            self.heartbeat();
+            if self.shutdown_requested() {
+                return Ok(());
+            }
+            if on_wake()? == Flow::Stop {
+                return Ok(());
+            }
+        }
+    }
+}

@@ -1,0 +1,469 @@
+//! Typed channels over iceoryx2: a pub-sub service plus an event service of the same name.
+//!
+//! A [`Sender`] loans a sample, writes the payload in place, sends it and notifies; a
+//! [`Receiver`] attaches its listener to a WaitSet (or blocks on it) and copies the small POD
+//! payload out. No allocation and no serialization happen on this path. Services are opened
+//! once, when the actor starts or a learner takes its rig, never per message.
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::PortFactory as _;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use temper_protocol::header::Message;
+use temper_protocol::topic::{DEPLOYMENT_SCOPE, parse_service_name, service_name};
+use temper_protocol::{ControlTopic, Qos, Scope, Topic, codec};
+
+use crate::{Actor, RuntimeError, now_ns};
+
+/// How long a receive may spin before it blocks on the listener.
+///
+/// Zero (the default) blocks at once and burns no CPU while waiting; a few tens of µs get a
+/// control loop near the busy-poll floor without occupying a core when idle.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct SpinBudget(pub Duration);
+
+/// Whether an endpoint creates its service or waits for a peer to have created it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Role {
+    /// The serving actor: create the service if needed (identical QoS code everywhere).
+    Serve,
+    /// A client: wait up to the given time until a peer serves it, checking its version.
+    Connect(Duration),
+}
+
+type Ipc = ipc::Service;
+
+pub(crate) fn full_name(actor: &Actor, scope: Scope, path: &str) -> String {
+    let scope_id = match scope {
+        Scope::Rig => actor.rig(),
+        Scope::Deployment => DEPLOYMENT_SCOPE,
+    };
+    service_name(actor.protocol_version(), scope_id, path)
+}
+
+fn iox_name(name: &str) -> Result<ServiceName, RuntimeError> {
+    ServiceName::new(name).map_err(|e| RuntimeError::ipc(format!("service name `{name}`"), e))
+}
+
+/// Waits until `name` exists as a pub-sub service, failing fast when a peer of another protocol
+/// version serves the same path.
+fn wait_for_service(actor: &Actor, name: &str, timeout: Duration) -> Result<(), RuntimeError> {
+    let start = Instant::now();
+    let iox = iox_name(name)?;
+    let (ours, rest) = parse_service_name(name).unwrap_or((actor.protocol_version(), name));
+    loop {
+        let exists = Ipc::does_exist(&iox, actor.iox_config(), MessagingPattern::PublishSubscribe)
+            .map_err(|e| RuntimeError::ipc(format!("looking up `{name}`"), e))?;
+        if exists {
+            return Ok(());
+        }
+        if let Some(theirs) = other_version_serving(actor, rest, ours)? {
+            return Err(RuntimeError::ProtocolMismatch {
+                service: rest.to_string(),
+                ours,
+                theirs,
+            });
+        }
+        if actor.shutdown_requested() {
+            return Err(RuntimeError::Shutdown);
+        }
+        if start.elapsed() >= timeout {
+            return Err(RuntimeError::PeerMissing {
+                service: name.to_string(),
+                waited: timeout,
+            });
+        }
+        actor.heartbeat();
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+fn other_version_serving(
+    actor: &Actor,
+    rest: &str,
+    ours: u32,
+) -> Result<Option<u32>, RuntimeError> {
+    let mut found = None;
+    Ipc::list(actor.iox_config(), |details| {
+        if let Some((v, r)) = parse_service_name(details.static_details.name().as_str())
+            && r == rest
+            && v != ours
+        {
+            found = Some(v);
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    })
+    .map_err(|e| RuntimeError::ipc("listing services", e))?;
+    Ok(found)
+}
+
+type PubSubBuilder<P> = iceoryx2::service::builder::publish_subscribe::Builder<P, (), Ipc>;
+
+fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
+    b: PubSubBuilder<P>,
+    qos: Qos,
+) -> PubSubBuilder<P> {
+    b.subscriber_max_buffer_size(qos.buffer)
+        .history_size(qos.history)
+        .max_publishers(qos.max_publishers)
+        .max_subscribers(qos.max_subscribers)
+        .max_nodes(qos.max_publishers + qos.max_subscribers)
+        .enable_safe_overflow(qos.safe_overflow)
+}
+
+fn connect_if_client(actor: &Actor, name: &str, role: Role) -> Result<ServiceName, RuntimeError> {
+    if let Role::Connect(timeout) = role {
+        wait_for_service(actor, name, timeout)?;
+    }
+    iox_name(name)
+}
+
+fn open_pubsub<P: core::fmt::Debug + ZeroCopySend>(
+    actor: &Actor,
+    name: &str,
+    qos: Qos,
+    role: Role,
+) -> Result<PortFactory<Ipc, P, ()>, RuntimeError> {
+    let iox = connect_if_client(actor, name, role)?;
+    configure(
+        actor.node().service_builder(&iox).publish_subscribe::<P>(),
+        qos,
+    )
+    .open_or_create()
+    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
+}
+
+fn open_bytes(
+    actor: &Actor,
+    name: &str,
+    qos: Qos,
+    role: Role,
+) -> Result<PortFactory<Ipc, [u8], ()>, RuntimeError> {
+    let iox = connect_if_client(actor, name, role)?;
+    configure(
+        actor
+            .node()
+            .service_builder(&iox)
+            .publish_subscribe::<[u8]>(),
+        qos,
+    )
+    .open_or_create()
+    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
+}
+
+fn open_event(
+    actor: &Actor,
+    name: &str,
+    qos: Qos,
+) -> Result<iceoryx2::service::port_factory::event::PortFactory<Ipc>, RuntimeError> {
+    actor
+        .node()
+        .service_builder(&iox_name(name)?)
+        .event()
+        .max_notifiers(qos.max_publishers)
+        .max_listeners(qos.max_subscribers)
+        .max_nodes(qos.max_publishers + qos.max_subscribers)
+        .open_or_create()
+        .map_err(|e| RuntimeError::ipc(format!("opening event `{name}`"), e))
+}
+
+/// The sending end of a data-plane topic.
+pub struct Sender<T: Topic> {
+    name: String,
+    service: PortFactory<Ipc, T::Payload, ()>,
+    publisher: Publisher<Ipc, T::Payload, ()>,
+    notifier: Notifier<Ipc>,
+}
+
+impl<T: Topic> Sender<T> {
+    /// Opens the sender of topic `T` on the actor's rig (or deployment).
+    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
+        let name = full_name(actor, T::SCOPE, T::PATH);
+        let service = open_pubsub::<T::Payload>(actor, &name, T::QOS, role)?;
+        let publisher = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
+        let notifier = open_event(actor, &name, T::QOS)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            service,
+            publisher,
+            notifier,
+        })
+    }
+
+    /// Stamps the header's send time, writes `msg` into a loaned sample, sends and notifies.
+    /// Returns the number of receivers that got it.
+    pub fn send(&self, mut msg: T::Payload) -> Result<usize, RuntimeError> {
+        msg.header_mut().stamp_ns = now_ns();
+        let sample = self
+            .publisher
+            .loan_uninit()
+            .map_err(|e| RuntimeError::ipc(format!("loan on `{}`", self.name), e))?;
+        let delivered = sample
+            .write_payload(msg)
+            .send()
+            .map_err(|e| RuntimeError::ipc(format!("send on `{}`", self.name), e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| RuntimeError::ipc(format!("notify on `{}`", self.name), e))?;
+        Ok(delivered)
+    }
+
+    /// Sends a request that must reach at least one receiver; "nobody listening" is an error,
+    /// never a silent drop.
+    pub fn request(&self, msg: T::Payload) -> Result<(), RuntimeError> {
+        match self.send(msg)? {
+            0 => Err(RuntimeError::PeerMissing {
+                service: self.name.clone(),
+                waited: Duration::ZERO,
+            }),
+            _ => Ok(()),
+        }
+    }
+
+    /// Waits until at least one receiver is connected.
+    pub fn wait_for_receiver(&self, actor: &Actor, timeout: Duration) -> Result<(), RuntimeError> {
+        let start = Instant::now();
+        while self.service.dynamic_config().number_of_subscribers() == 0 {
+            if actor.shutdown_requested() {
+                return Err(RuntimeError::Shutdown);
+            }
+            if start.elapsed() >= timeout {
+                return Err(RuntimeError::PeerMissing {
+                    service: self.name.clone(),
+                    waited: timeout,
+                });
+            }
+            actor.heartbeat();
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        Ok(())
+    }
+
+    /// The full service name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// Anything a serving actor's WaitSet can wake on.
+pub trait Wakeable {
+    /// The listener to attach.
+    fn listener(&self) -> &Listener<Ipc>;
+}
+
+/// The receiving end of a data-plane topic.
+pub struct Receiver<T: Topic> {
+    name: String,
+    _service: PortFactory<Ipc, T::Payload, ()>,
+    subscriber: Subscriber<Ipc, T::Payload, ()>,
+    listener: Listener<Ipc>,
+}
+
+impl<T: Topic> Receiver<T> {
+    /// Opens the receiver of topic `T` on the actor's rig (or deployment).
+    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
+        let name = full_name(actor, T::SCOPE, T::PATH);
+        let service = open_pubsub::<T::Payload>(actor, &name, T::QOS, role)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(T::QOS.buffer)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
+        let listener = open_event(actor, &name, T::QOS)?
+            .listener_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            _service: service,
+            subscriber,
+            listener,
+        })
+    }
+
+    /// The next message, if one is queued (copied out of shared memory).
+    pub fn try_recv(&self) -> Result<Option<T::Payload>, RuntimeError> {
+        self.subscriber
+            .receive()
+            .map(|s| s.map(|sample| *sample))
+            .map_err(|e| RuntimeError::ipc(format!("receive on `{}`", self.name), e))
+    }
+
+    /// Waits for the reply to request `seq` (replies echo it), spinning for `spin` and then
+    /// blocking on the listener. Stale replies to earlier requests are skipped.
+    pub fn recv_reply(
+        &self,
+        actor: &Actor,
+        seq: u64,
+        timeout: Duration,
+        spin: SpinBudget,
+    ) -> Result<T::Payload, RuntimeError> {
+        let start = Instant::now();
+        loop {
+            while let Some(msg) = self.try_recv()? {
+                if msg.header().seq == seq {
+                    return Ok(msg);
+                }
+                tracing::debug!(
+                    "`{}`: skipped stale reply {} (waiting for {seq})",
+                    self.name,
+                    msg.header().seq
+                );
+            }
+            let elapsed = start.elapsed();
+            if elapsed >= timeout {
+                return Err(RuntimeError::NoReply {
+                    service: self.name.clone(),
+                    seq,
+                    waited: timeout,
+                });
+            }
+            if actor.shutdown_requested() {
+                return Err(RuntimeError::Shutdown);
+            }
+            if elapsed < spin.0 {
+                std::hint::spin_loop();
+                continue;
+            }
+            // Bounded blocking slices, so shutdown and heartbeats are never starved.
+            let slice = (timeout - elapsed).min(Duration::from_millis(100));
+            self.listener
+                .timed_wait(|_| {}, slice)
+                .map_err(|e| RuntimeError::ipc(format!("wait on `{}`", self.name), e))?;
+            actor.heartbeat();
+        }
+    }
+
+    /// The full service name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl<T: Topic> Wakeable for Receiver<T> {
+    fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+}
+
+/// The sending end of a control-plane topic (serde messages through the codec).
+pub struct ControlSender<T: ControlTopic> {
+    name: String,
+    publisher: Publisher<Ipc, [u8], ()>,
+    notifier: Notifier<Ipc>,
+    _topic: core::marker::PhantomData<T>,
+}
+
+impl<T: ControlTopic> ControlSender<T> {
+    /// Opens the sender of control topic `T`.
+    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
+        let name = full_name(actor, Scope::Deployment, T::PATH);
+        let service = open_bytes(actor, &name, T::QOS, role)?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(T::MAX_LEN)
+            .allocation_strategy(AllocationStrategy::Static)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
+        let notifier = open_event(actor, &name, T::QOS)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            publisher,
+            notifier,
+            _topic: core::marker::PhantomData,
+        })
+    }
+
+    /// Encodes and sends `msg`; returns the number of receivers that got it.
+    pub fn send(&self, msg: &T::Message) -> Result<usize, RuntimeError> {
+        let bytes = codec::encode(msg)?;
+        if bytes.len() > T::MAX_LEN {
+            return Err(RuntimeError::TooLarge {
+                service: self.name.clone(),
+                len: bytes.len(),
+                max: T::MAX_LEN,
+            });
+        }
+        let sample = self
+            .publisher
+            .loan_slice_uninit(bytes.len())
+            .map_err(|e| RuntimeError::ipc(format!("loan on `{}`", self.name), e))?;
+        let delivered = sample
+            .write_from_slice(&bytes)
+            .send()
+            .map_err(|e| RuntimeError::ipc(format!("send on `{}`", self.name), e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| RuntimeError::ipc(format!("notify on `{}`", self.name), e))?;
+        Ok(delivered)
+    }
+}
+
+/// The receiving end of a control-plane topic.
+pub struct ControlReceiver<T: ControlTopic> {
+    name: String,
+    _service: PortFactory<Ipc, [u8], ()>,
+    subscriber: Subscriber<Ipc, [u8], ()>,
+    listener: Listener<Ipc>,
+    _topic: core::marker::PhantomData<T>,
+}
+
+impl<T: ControlTopic> ControlReceiver<T> {
+    /// Opens the receiver of control topic `T`.
+    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
+        let name = full_name(actor, Scope::Deployment, T::PATH);
+        let service = open_bytes(actor, &name, T::QOS, role)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(T::QOS.buffer)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
+        let listener = open_event(actor, &name, T::QOS)?
+            .listener_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            _service: service,
+            subscriber,
+            listener,
+            _topic: core::marker::PhantomData,
+        })
+    }
+
+    /// The next message, if one is queued. A message that does not decode is returned as an
+    /// error (it names the problem) and consumed, so one bad peer cannot wedge the queue.
+    pub fn try_recv(&self) -> Result<Option<Result<T::Message, RuntimeError>>, RuntimeError> {
+        let sample = self
+            .subscriber
+            .receive()
+            .map_err(|e| RuntimeError::ipc(format!("receive on `{}`", self.name), e))?;
+        Ok(sample.map(|s| codec::decode::<T::Message>(s.payload()).map_err(RuntimeError::from)))
+    }
+
+    /// The full service name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl<T: ControlTopic> Wakeable for ControlReceiver<T> {
+    fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+}

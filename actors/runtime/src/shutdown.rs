@@ -1,0 +1,40 @@
+//! Clean shutdown: SIGINT/SIGTERM set a flag that every wait of the runtime checks.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use crate::RuntimeError;
+
+/// Set once SIGINT or SIGTERM arrived.
+#[derive(Debug, Clone)]
+pub struct Shutdown(Arc<AtomicBool>);
+
+impl Shutdown {
+    /// Installs the SIGINT and SIGTERM handlers and asks the kernel to send SIGTERM when the
+    /// parent process dies, so an actor never outlives its orchestrator.
+    pub fn install() -> Result<Self, RuntimeError> {
+        let flag = Arc::new(AtomicBool::new(false));
+        for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+            signal_hook::flag::register(sig, Arc::clone(&flag))
+                .map_err(|e| RuntimeError::Config(format!("cannot install signal handler: {e}")))?;
+        }
+        // SAFETY: prctl(PR_SET_PDEATHSIG) takes plain integers and has no memory effects.
+        unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) };
+        Ok(Self(flag))
+    }
+
+    /// A flag that no signal sets (for tests and embedded use).
+    pub fn never() -> Self {
+        Self(Arc::new(AtomicBool::new(false)))
+    }
+
+    /// True once a termination was requested.
+    pub fn requested(&self) -> bool {
+        self.0.load(Ordering::Relaxed)
+    }
+
+    /// Requests shutdown from inside the process.
+    pub fn request(&self) {
+        self.0.store(true, Ordering::Relaxed);
+    }
+}

@@ -1,0 +1,161 @@
+//! Control-plane messages (serde, through [`crate::codec`]): heartbeats and learner reports.
+
+use serde::{Deserialize, Serialize};
+
+use crate::{ControlTopic, Qos};
+
+/// The kinds of actor process.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ActorKind {
+    /// The physics of one simulated rig.
+    Simulator,
+    /// Finger steps, limits and load.
+    GripperDriver,
+    /// Arm motions and the safety envelope.
+    ArmDriver,
+    /// Depth frames and the smart camera.
+    Camera,
+    /// S0 perception.
+    Perception,
+    /// S0 grasp planning.
+    GraspPlanning,
+    /// One learning run.
+    Learner,
+}
+
+impl ActorKind {
+    /// The name used on the command line (`temper actor <name>`) and in logs.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Simulator => "simulator",
+            Self::GripperDriver => "gripper-driver",
+            Self::ArmDriver => "arm-driver",
+            Self::Camera => "camera",
+            Self::Perception => "perception",
+            Self::GraspPlanning => "grasp-planning",
+            Self::Learner => "learner",
+        }
+    }
+}
+
+impl core::fmt::Display for ActorKind {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// Sent by every actor about once a second: "I am alive".
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Heartbeat {
+    /// Which actor.
+    pub kind: ActorKind,
+    /// Its rig (or run id for a learner).
+    pub rig: String,
+    /// Its process id.
+    pub pid: u32,
+    /// Counts up from 0.
+    pub seq: u64,
+}
+
+/// The episode phases of the S1 learner.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Phase {
+    /// Learning with ε-greedy exploration.
+    Train,
+    /// The greedy policy after training, no learning (S1 Fig 9).
+    Greedy,
+}
+
+/// How an S1 episode ended (Table III terminal cases).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CoinEnding {
+    /// Closed and the coin gone: +20.
+    ClosedCoinGone,
+    /// Closed and the coin still there: −30.
+    ClosedCoinThere,
+    /// The coin gone without full closure: +25.
+    OpenCoinGone,
+    /// Epoch limit with the coin still there: −30.
+    LimitCoinThere,
+    /// The camera saw no coin at the start; the episode is skipped and not counted.
+    Skipped,
+}
+
+/// One S1 episode, as journaled.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// The learning run's content-addressed id.
+    pub run_id: String,
+    /// Episode index within its phase.
+    pub episode: u32,
+    /// Training or greedy evaluation.
+    pub phase: Phase,
+    /// The episode seed sent to the rig.
+    pub seed: u64,
+    /// Gripper actions taken.
+    pub actions: u32,
+    /// Actions that pushed a finger past its closed limit.
+    pub clamped: u32,
+    /// Sum of rewards.
+    pub episode_return: f64,
+    /// How it ended.
+    pub ending: CoinEnding,
+    /// Device time from the first gripper action to the last, s (simulated on a sim rig).
+    pub grasp_time_s: f64,
+    /// Malformed datagrams the camera had counted when the episode ended.
+    pub malformed_datagrams: u64,
+}
+
+/// A learner's report to the orchestrator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Report {
+    /// The learner connected to its rig and starts.
+    Started {
+        /// Run id.
+        run_id: String,
+        /// Learner pid.
+        pid: u32,
+    },
+    /// One finished episode.
+    Episode(EpisodeRecord),
+    /// The run finished after `episodes` records.
+    Finished {
+        /// Run id.
+        run_id: String,
+        /// Records sent.
+        episodes: u32,
+    },
+}
+
+/// `deployment/control/heartbeat`: lossy by nature, newest wins.
+pub struct HeartbeatTopic;
+impl ControlTopic for HeartbeatTopic {
+    type Message = Heartbeat;
+    const PATH: &'static str = "control/heartbeat";
+    const QOS: Qos = Qos {
+        buffer: 64,
+        history: 0,
+        max_publishers: 64,
+        max_subscribers: 2,
+        safe_overflow: true,
+    };
+    const MAX_LEN: usize = 256;
+}
+
+/// `deployment/control/reports`: never overflows; a full queue makes the learner wait.
+pub struct ReportTopic;
+impl ControlTopic for ReportTopic {
+    type Message = Report;
+    const PATH: &'static str = "control/reports";
+    const QOS: Qos = Qos {
+        buffer: 256,
+        history: 0,
+        max_publishers: 32,
+        max_subscribers: 2,
+        safe_overflow: false,
+    };
+    const MAX_LEN: usize = 1024;
+}

@@ -1,0 +1,32 @@
+//! Every message type, service name and protocol version of temper. No I/O lives here.
+//!
+//! Two planes, as `DESIGN.md` lays out:
+//! - the **data plane**: `#[repr(C)]` zero-copy types ([`gripper`], [`arm`], [`camera`],
+//!   [`scene`], [`servo`]) that travel through iceoryx2 shared memory without serialization;
+//! - the **control plane**: serde types ([`control`]) encoded with the one [`codec`] pair.
+//!
+//! Every service name carries [`PROTOCOL_VERSION`] (see [`topic`]), so two builds of different
+//! versions never exchange bytes: they refuse each other with an error naming both versions.
+
+pub mod arm;
+pub mod camera;
+pub mod codec;
+pub mod control;
+pub mod gripper;
+pub mod header;
+pub mod scene;
+pub mod seed;
+pub mod servo;
+pub mod smart_camera;
+pub mod text;
+pub mod topic;
+
+pub use header::Header;
+pub use text::Reason;
+pub use topic::{ControlTopic, Qos, Scope, Topic};
+
+/// The protocol version of this build. Bump it whenever a message layout or meaning changes.
+pub const PROTOCOL_VERSION: u32 = 1;
+
+/// Re-exported so payload crates derive `ZeroCopySend` against the same iceoryx2.
+pub use iceoryx2::prelude::ZeroCopySend;

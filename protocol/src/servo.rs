@@ -1,0 +1,65 @@
+//! The servo bus of a simulated rig: what a driver's `sim` backend exchanges with the simulator.
+//!
+//! It mirrors a Dynamixel bus (sync-write of goal positions, read of present position and load),
+//! so the `sim` and Dynamixel backends sit behind one backend interface.
+
+use iceoryx2::prelude::ZeroCopySend;
+
+use crate::{Header, Scope, Topic, impl_message};
+
+/// Servos one bus message can address.
+pub const MAX_SERVOS: usize = 8;
+
+/// Driver → simulator: goal positions (a sync-write), or a read when `write` is 0.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("temper::ServoBusWrite")]
+#[repr(C)]
+pub struct ServoBusWrite {
+    /// Request header; the state echoes `seq`.
+    pub header: Header,
+    /// Number of servos addressed (≤ [`MAX_SERVOS`]).
+    pub count: u8,
+    /// 1: write `goal_position`; 0: read only.
+    pub write: u8,
+    /// Servo ids, `count` of them.
+    pub ids: [u8; MAX_SERVOS],
+    /// Goal position per servo, Dynamixel counts.
+    pub goal_position: [u16; MAX_SERVOS],
+}
+
+/// Simulator → driver: present position and load of the addressed servos.
+#[derive(Debug, Clone, Copy, ZeroCopySend)]
+#[type_name("temper::ServoBusState")]
+#[repr(C)]
+pub struct ServoBusState {
+    /// Reply header: echoes the write's `seq`.
+    pub header: Header,
+    /// Number of servos reported.
+    pub count: u8,
+    /// Dynamixel error bits per servo (0 = none).
+    pub error: [u8; MAX_SERVOS],
+    /// Present position per servo, counts.
+    pub position: [u16; MAX_SERVOS],
+    /// Present load per servo, counts.
+    pub load: [u16; MAX_SERVOS],
+    /// Simulated time after the command took effect, ns.
+    pub sim_time_ns: u64,
+}
+
+impl_message!(ServoBusWrite, ServoBusState);
+
+/// `rig/sim/gripper_bus/write`.
+pub struct GripperBusWriteTopic;
+impl Topic for GripperBusWriteTopic {
+    type Payload = ServoBusWrite;
+    const PATH: &'static str = "sim/gripper_bus/write";
+    const SCOPE: Scope = Scope::Rig;
+}
+
+/// `rig/sim/gripper_bus/state`.
+pub struct GripperBusStateTopic;
+impl Topic for GripperBusStateTopic {
+    type Payload = ServoBusState;
+    const PATH: &'static str = "sim/gripper_bus/state";
+    const SCOPE: Scope = Scope::Rig;
+}
