@@ -1,6 +1,20 @@
-//! The temper orchestrator: CLI, supervision, rig pool, scheduler, journal, reports.
-pub mod cli {
-    pub fn main() -> std::process::ExitCode {
-        std::process::ExitCode::SUCCESS
-    }
-}
+//! temper-orchestrator: the `temper` command, and the control plane of a deployment.
+//!
+//! It reads an experiment file, starts every rig's actor processes and one learner process per
+//! learning run (first-come on the rig pool), supervises them (a child that dies fails the run
+//! with its exit status, never a hang), journals every episode record into an append-only
+//! `journal.jsonl`, and turns the journal into `summary.csv`, SVG figures and `report.md`.
+//! The control loop itself runs between each learner and its rig, without the orchestrator.
+
+pub mod cli;
+pub mod control_plane;
+pub mod deployment;
+pub mod experiment;
+pub mod journal;
+pub mod plots;
+pub mod processes;
+pub mod report;
+pub mod rig_setup;
+pub mod runs;
+pub mod stats;
+pub mod summary;

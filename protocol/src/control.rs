@@ -22,6 +22,8 @@ pub enum ActorKind {
     GraspPlanning,
     /// One learning run.
     Learner,
+    /// The orchestrator's own control-plane endpoint.
+    Orchestrator,
 }
 
 impl ActorKind {
@@ -35,6 +37,7 @@ impl ActorKind {
             Self::Perception => "perception",
             Self::GraspPlanning => "grasp-planning",
             Self::Learner => "learner",
+            Self::Orchestrator => "orchestrator",
         }
     }
 }

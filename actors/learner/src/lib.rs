@@ -1,1 +1,25 @@
-//! Learners: the S1 coin Q-learner (and, later, the S0 graspability learner).
+//! temper-learner: the S1 coin Q-learner (SPEC §4) — and, later, the S0 graspability learner.
+//!
+//! The pure core ([`state`], [`qtable`], [`policy`], [`reward`], [`episode`]) is the science,
+//! tested with no IPC; [`episode::CoinLearner`] runs the corrected S1 episode loop over any
+//! [`rig::CoinRig`]. [`run()`] wires it to a rig's actor processes ([`process_rig`]) and reports
+//! every episode to the orchestrator.
+
+pub mod actor;
+pub mod config;
+pub mod episode;
+pub mod policy;
+pub mod process_rig;
+pub mod qtable;
+pub mod reply;
+pub mod reward;
+pub mod rig;
+pub mod state;
+
+#[cfg(test)]
+mod fake_rig;
+
+pub use actor::run;
+pub use config::CoinLearnerConfig;
+pub use episode::CoinLearner;
+pub use rig::{CameraReading, CoinRig, CoinSighting, FingerState, RigError};

@@ -1,0 +1,190 @@
+//! The arm driver's configuration, validated once at load.
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+use temper_protocol::arm::ArmMotion;
+
+use crate::envelope::{Envelope, EnvelopeError};
+use crate::geometry::RigGeometry;
+use crate::planner::{Planner, Poses};
+
+/// Which arm the driver moves.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Backend {
+    /// The simulator's arm bus.
+    #[default]
+    Sim,
+}
+
+/// The arm driver's configuration (JSON from `--config`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// The backend.
+    pub backend: Backend,
+    /// The safety envelope in the base frame.
+    pub envelope: Envelope,
+    /// Camera frame → base frame.
+    pub geometry: RigGeometry,
+    /// Home, away and over-target poses.
+    pub poses: Poses,
+    /// How long to wait at start for the backend (the simulator) to appear, s.
+    pub connect_timeout_s: f64,
+    /// How long one motion may take before it is a fault, s.
+    pub reply_timeout_s: f64,
+    /// Largest distance between goal and reached position before it is a fault, m.
+    pub reach_tolerance_m: f32,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            backend: Backend::Sim,
+            envelope: Envelope::default(),
+            geometry: RigGeometry::default(),
+            poses: Poses::default(),
+            connect_timeout_s: 10.0,
+            reply_timeout_s: 10.0,
+            reach_tolerance_m: 0.005,
+        }
+    }
+}
+
+/// A [`Config`] after validation.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Settings {
+    /// The backend.
+    pub backend: Backend,
+    /// Envelope, geometry and poses.
+    pub planner: Planner,
+    /// Wait for the backend at start.
+    pub connect_timeout: Duration,
+    /// Wait for one motion.
+    pub reply_timeout: Duration,
+    /// Goal-to-reached tolerance, m.
+    pub reach_tolerance_m: f32,
+}
+
+/// A configuration value that cannot be used.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// The envelope itself is unusable.
+    #[error("`envelope`: {0}")]
+    Envelope(String),
+    /// A value is not finite.
+    #[error("`{0}` must be finite")]
+    NotFinite(&'static str),
+    /// A fixed pose lies outside the envelope.
+    #[error("`poses.{pose}` is unusable: {source}")]
+    Pose {
+        /// Which pose.
+        pose: &'static str,
+        /// Why.
+        source: EnvelopeError,
+    },
+    /// A duration or tolerance is not positive.
+    #[error("`{field}` = {value} must be a positive number")]
+    NotPositive {
+        /// The field.
+        field: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+fn seconds(field: &'static str, value: f64) -> Result<Duration, ConfigError> {
+    Duration::try_from_secs_f64(value)
+        .ok()
+        .filter(|d| !d.is_zero())
+        .ok_or(ConfigError::NotPositive { field, value })
+}
+
+impl Config {
+    /// Checks every field; home and away must lie inside the envelope.
+    pub fn validate(&self) -> Result<Settings, ConfigError> {
+        if let Some(p) = self.envelope.problem() {
+            return Err(ConfigError::Envelope(p));
+        }
+        if self
+            .geometry
+            .camera_origin_in_base_m
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            return Err(ConfigError::NotFinite("geometry.camera_origin_in_base_m"));
+        }
+        if !self.poses.over_target_height_m.is_finite() {
+            return Err(ConfigError::NotFinite("poses.over_target_height_m"));
+        }
+        let planner = Planner {
+            envelope: self.envelope,
+            geometry: self.geometry,
+            poses: self.poses,
+        };
+        for (pose, motion) in [("home_m", ArmMotion::Home), ("away_m", ArmMotion::Away)] {
+            planner
+                .plan(motion, [0.0; 2])
+                .map_err(|source| ConfigError::Pose { pose, source })?;
+        }
+        let tol = self.reach_tolerance_m;
+        if !(tol.is_finite() && tol > 0.0) {
+            return Err(ConfigError::NotPositive {
+                field: "reach_tolerance_m",
+                value: f64::from(tol),
+            });
+        }
+        Ok(Settings {
+            backend: self.backend,
+            planner,
+            connect_timeout: seconds("connect_timeout_s", self.connect_timeout_s)?,
+            reply_timeout: seconds("reply_timeout_s", self.reply_timeout_s)?,
+            reach_tolerance_m: tol,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_validate_and_json_is_strict() {
+        let s = Config::default().validate().unwrap();
+        assert_eq!(s.backend, Backend::Sim);
+        assert_eq!(s.reply_timeout, Duration::from_secs(10));
+        let c: Config = serde_json::from_str(
+            r#"{"backend":"sim","envelope":{"x":[0.2,0.7]},"reply_timeout_s":2.5}"#,
+        )
+        .unwrap();
+        assert_eq!(c.envelope.x, [0.2, 0.7]);
+        assert_eq!(c.envelope.max_reach_m, 0.81);
+        assert!(serde_json::from_str::<Config>(r#"{"backend":"dynamixel"}"#).is_err());
+        let e = serde_json::from_str::<Config>(r#"{"envelope":{"w":[0,1]}}"#).unwrap_err();
+        assert!(e.to_string().contains("`w`"), "{e}");
+    }
+
+    #[test]
+    fn rejects_unusable_values_by_name() {
+        fn bad(f: impl Fn(&mut Config)) -> String {
+            let mut c = Config::default();
+            f(&mut c);
+            c.validate().unwrap_err().to_string()
+        }
+        assert!(bad(|c| c.envelope.z = [0.8, 0.0]).starts_with("`envelope`: z limits"));
+        let e = bad(|c| c.poses.home_m = [0.35, 0.0, 0.9]);
+        assert!(
+            e.starts_with("`poses.home_m` is unusable") && e.ends_with("z 0.900 > max 0.800"),
+            "{e}"
+        );
+        assert!(bad(|c| c.poses.away_m[0] = f32::NAN).contains("poses.away_m"));
+        assert!(bad(|c| c.poses.over_target_height_m = f32::NAN).contains("over_target_height_m"));
+        assert!(
+            bad(|c| c.geometry.camera_origin_in_base_m[1] = f32::INFINITY).contains("geometry")
+        );
+        assert!(bad(|c| c.reply_timeout_s = 0.0).contains("reply_timeout_s"));
+        assert!(bad(|c| c.connect_timeout_s = f64::NAN).contains("connect_timeout_s"));
+        assert!(bad(|c| c.reach_tolerance_m = -1.0).contains("reach_tolerance_m"));
+    }
+}

@@ -1,0 +1,78 @@
+//! The sim backend: the arm of a simulated rig, over the simulator's arm bus (iceoryx2).
+
+use std::time::Duration;
+
+use temper_protocol::Header;
+use temper_protocol::arm::{SimArmCommand, SimArmCommandTopic, SimArmStateTopic};
+use temper_runtime::channel::Role;
+use temper_runtime::{Actor, Receiver, RuntimeError, Sender, SpinBudget};
+
+use crate::backend::{ArmBackend, BackendFault};
+
+/// Moves the simulator's arm: one [`SimArmCommand`] per motion, then waits for the
+/// [`SimArmStateTopic`] reply with the same `seq`.
+pub struct SimArm<'a> {
+    actor: &'a Actor,
+    tx: Sender<SimArmCommandTopic>,
+    rx: Receiver<SimArmStateTopic>,
+    seq: u64,
+    trace_id: u64,
+    reply_timeout: Duration,
+}
+
+impl<'a> SimArm<'a> {
+    /// Connects to the rig's simulator, waiting up to `connect_timeout` for it to serve the arm
+    /// bus (a simulator of another protocol version is refused).
+    pub fn connect(
+        actor: &'a Actor,
+        connect_timeout: Duration,
+        reply_timeout: Duration,
+    ) -> Result<Self, RuntimeError> {
+        let rx = Receiver::<SimArmStateTopic>::open(actor, Role::Connect(connect_timeout))?;
+        let tx = Sender::<SimArmCommandTopic>::open(actor, Role::Connect(connect_timeout))?;
+        tx.wait_for_receiver(actor, connect_timeout)?;
+        Ok(Self {
+            actor,
+            tx,
+            rx,
+            seq: 0,
+            trace_id: 0,
+            reply_timeout,
+        })
+    }
+}
+
+fn fault(e: RuntimeError) -> BackendFault {
+    match e {
+        RuntimeError::NoReply { waited, .. } => BackendFault::NoReply { waited },
+        RuntimeError::PeerMissing { service, .. } => BackendFault::NotListening(service),
+        RuntimeError::Shutdown => BackendFault::Shutdown,
+        other => BackendFault::Link(other.to_string()),
+    }
+}
+
+impl ArmBackend for SimArm<'_> {
+    fn move_to(&mut self, target_m: [f32; 3]) -> Result<[f32; 3], BackendFault> {
+        self.seq += 1;
+        self.tx
+            .request(SimArmCommand {
+                header: Header::new(self.seq, self.trace_id),
+                target_m,
+            })
+            .map_err(fault)?;
+        let state = self
+            .rx
+            .recv_reply(
+                self.actor,
+                self.seq,
+                self.reply_timeout,
+                SpinBudget::default(),
+            )
+            .map_err(fault)?;
+        Ok(state.position_m)
+    }
+
+    fn set_trace(&mut self, trace_id: u64) {
+        self.trace_id = trace_id;
+    }
+}

@@ -1,0 +1,196 @@
+//! The `temper` command line.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand, ValueEnum};
+use temper_protocol::PROTOCOL_VERSION;
+use temper_protocol::control::ActorKind;
+use temper_runtime::ActorArgs;
+
+use crate::deployment::{self, Outcome};
+use crate::experiment::Experiment;
+use crate::report;
+
+/// temper: many grasp learners on pooled simulated or real rigs, over zero-copy iceoryx2.
+#[derive(Debug, Parser)]
+#[command(name = "temper", version)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run an experiment file (or, without one, the embedded default: the S1 paper experiment).
+    Run {
+        /// The experiment TOML file.
+        experiment: Option<PathBuf>,
+        /// Output folder (default: the file's `output`, else results/<name>-<UTC time>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Rewrite summary.csv, the figures and report.md of a finished run from its journal.
+    Report {
+        /// The run's output folder.
+        dir: PathBuf,
+    },
+    /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
+    Cleanup,
+    /// Print the embedded default experiment file.
+    DefaultExperiment,
+    /// Run one actor process (the orchestrator starts these; a lab host may start them by hand).
+    Actor {
+        /// Which actor.
+        kind: Kind,
+        /// The iceoryx2 domain (prefix) of the deployment.
+        #[arg(long)]
+        domain: String,
+        /// The rig this actor belongs to, or the rig a learner drives.
+        #[arg(long)]
+        rig: String,
+        /// The actor's configuration as JSON (default: its defaults).
+        #[arg(long)]
+        config: Option<String>,
+        /// Speak another protocol version, as a build of other sources would (interop tests).
+        #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
+        as_protocol_version: u32,
+    },
+}
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Kind {
+    Simulator,
+    GripperDriver,
+    ArmDriver,
+    Camera,
+    Perception,
+    GraspPlanning,
+    Learner,
+}
+
+impl From<Kind> for ActorKind {
+    fn from(k: Kind) -> Self {
+        match k {
+            Kind::Simulator => ActorKind::Simulator,
+            Kind::GripperDriver => ActorKind::GripperDriver,
+            Kind::ArmDriver => ActorKind::ArmDriver,
+            Kind::Camera => ActorKind::Camera,
+            Kind::Perception => ActorKind::Perception,
+            Kind::GraspPlanning => ActorKind::GraspPlanning,
+            Kind::Learner => ActorKind::Learner,
+        }
+    }
+}
+
+/// The binary's entry point.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    temper_runtime::logging::init();
+    match run_command(cli.command) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("temper: error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
+    match kind {
+        ActorKind::Simulator => temper_simulator::run(args),
+        ActorKind::GripperDriver => temper_gripper_driver::run(args),
+        ActorKind::ArmDriver => temper_arm_driver::run(args),
+        ActorKind::Camera => temper_camera::run(args),
+        ActorKind::Learner => temper_learner::run(args),
+        ActorKind::Perception | ActorKind::GraspPlanning | ActorKind::Orchestrator => {
+            anyhow::bail!("the {kind} actor is not built yet (S0, issue 3)")
+        }
+    }
+}
+
+fn run_command(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Actor {
+            kind,
+            domain,
+            rig,
+            config,
+            as_protocol_version,
+        } => {
+            let args = ActorArgs {
+                domain,
+                rig,
+                config,
+                protocol_version: as_protocol_version,
+            };
+            let kind = ActorKind::from(kind);
+            run_actor(kind, &args)
+                .map_err(|e| e.context(format!("actor {kind} of {}", args.rig)))?;
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Run { experiment, out } => {
+            let exp = match &experiment {
+                Some(path) => Experiment::load(path)?,
+                None => Experiment::default_experiment(),
+            };
+            let out = out
+                .or_else(|| exp.output.clone())
+                .unwrap_or_else(|| deployment::default_output(&exp));
+            let what = experiment
+                .as_ref()
+                .map_or("the embedded default experiment".to_string(), |p| {
+                    p.display().to_string()
+                });
+            println!(
+                "temper: running {what} ({}), outputs in {}",
+                exp.name,
+                out.display()
+            );
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            let outcome = runtime.block_on(deployment::run(&exp, &out))?;
+            let summaries = report::write_outputs(&out, &exp)?;
+            println!("\n{}", crate::summary::terminal_table(&summaries));
+            println!("outputs: {}", out.display());
+            for f in [
+                "journal.jsonl",
+                "summary.csv",
+                "report.md",
+                "fig10_returns.svg",
+                "fig9_greedy.svg",
+            ] {
+                println!("  {}", out.join(f).display());
+            }
+            Ok(match outcome {
+                Outcome::Complete => ExitCode::SUCCESS,
+                Outcome::Failed(why) => {
+                    eprintln!("temper: the experiment failed: {why}");
+                    ExitCode::FAILURE
+                }
+                Outcome::Interrupted => {
+                    eprintln!(
+                        "temper: interrupted; every process stopped, the journal keeps what finished"
+                    );
+                    ExitCode::from(130)
+                }
+            })
+        }
+        Command::Report { dir } => {
+            let exp = Experiment::load(&dir.join("experiment.toml"))?;
+            let summaries = report::write_outputs(&dir, &exp)?;
+            println!("{}", crate::summary::terminal_table(&summaries));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Cleanup => {
+            let n = deployment::clean_stale_domains();
+            println!("removed {n} leftover shared-memory file(s) of crashed runs");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::DefaultExperiment => {
+            print!("{}", crate::experiment::DEFAULT_EXPERIMENT);
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

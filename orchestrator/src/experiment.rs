@@ -1,0 +1,386 @@
+//! The experiment file: typed, validated once at load, every wrong field a clear error.
+
+use std::net::SocketAddr;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// The embedded default experiment (`temper run` with no file).
+pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.toml");
+
+/// One experiment file.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Experiment {
+    /// Name, used for the default output folder.
+    pub name: String,
+    /// Which paper's problem: `coin` (S1). `graspability` (S0) comes with issue 3.
+    pub kind: ExperimentKind,
+    /// The experiment seed every random stream derives from.
+    pub seed: u64,
+    /// Output folder; default `results/<name>-<UTC time>`.
+    #[serde(default)]
+    pub output: Option<PathBuf>,
+    /// The S1 coin settings.
+    #[serde(default)]
+    pub coin: Option<CoinSettings>,
+    /// The rig pool.
+    pub rigs: Vec<RigSpec>,
+    /// Timeouts of the deployment.
+    #[serde(default)]
+    pub timeouts: Timeouts,
+}
+
+/// The experiment kinds.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum ExperimentKind {
+    /// S1: Q-learning of finger steps that pick a coin.
+    Coin,
+    /// S0: graspability with frustration and impulsiveness (not built yet).
+    Graspability,
+}
+
+/// The S1 grid: every ε × every seed is one learning run (SPEC §4 Table V defaults).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct CoinSettings {
+    /// Training episodes per run [S] 500.
+    pub episodes: u32,
+    /// Epoch limit per episode [S] 50.
+    pub epochs: u32,
+    /// Learning rate α [S] 0.3.
+    pub alpha: f64,
+    /// Discount γ [S] 0.7.
+    pub gamma: f64,
+    /// Exploration rates ε to sweep [S] 0.3; 1.0 = the paper's uniform random runs.
+    pub epsilon: Vec<f64>,
+    /// Seeds per setting.
+    pub seeds: u32,
+    /// Greedy evaluation episodes after training [I] (Fig 9).
+    pub greedy_episodes: u32,
+    /// Spin budget of the learner's receive, µs (0 = block at once).
+    pub spin_us: u64,
+}
+
+impl Default for CoinSettings {
+    fn default() -> Self {
+        Self {
+            episodes: 500,
+            epochs: 50,
+            alpha: 0.3,
+            gamma: 0.7,
+            epsilon: vec![0.3],
+            seeds: 1,
+            greedy_episodes: 10,
+            spin_us: 0,
+        }
+    }
+}
+
+/// One rig of the pool.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RigSpec {
+    /// Rig id (letters, digits, `-`).
+    pub id: String,
+    /// Simulated or real.
+    pub kind: RigKind,
+    /// The camera's UDP listen address; default `127.0.0.1:0` (any free port).
+    #[serde(default)]
+    pub camera_bind: Option<SocketAddr>,
+    /// The simulated smart camera's UDP address; default a free loopback port.
+    #[serde(default)]
+    pub smart_camera_bind: Option<SocketAddr>,
+    /// Whether the simulated smart camera answers on request or pushes every cycle.
+    #[serde(default)]
+    pub smart_camera_mode: SmartCameraMode,
+    /// The smart camera's cycle in `cycle` mode, s (the paper's 2 s).
+    #[serde(default = "default_cycle_s")]
+    pub smart_camera_cycle_s: f64,
+    /// Sleep for the simulated durations (the timing model) instead of running at full speed.
+    #[serde(default)]
+    pub realtime: bool,
+}
+
+fn default_cycle_s() -> f64 {
+    2.0
+}
+
+/// Rig kinds.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RigKind {
+    /// A simulated rig: simulator plus the drivers' sim backends.
+    Sim,
+    /// Real hardware (Dynamixel backends come with issue 6).
+    Real,
+}
+
+/// Smart-camera modes (SPEC §4).
+#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum SmartCameraMode {
+    /// One datagram per trigger: simulated runs go at full speed.
+    #[default]
+    OnRequest,
+    /// One datagram per cycle, as the paper's camera.
+    Cycle,
+}
+
+/// Timeouts of the deployment, s.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Timeouts {
+    /// How long a process may take to connect to its peers.
+    pub connect_s: f64,
+    /// How long a request may wait for its reply.
+    pub reply_s: f64,
+    /// How long a stopping process may take before it is killed.
+    pub stop_s: f64,
+}
+
+impl Default for Timeouts {
+    fn default() -> Self {
+        Self {
+            connect_s: 20.0,
+            reply_s: 10.0,
+            stop_s: 5.0,
+        }
+    }
+}
+
+/// A problem with an experiment file.
+#[derive(Debug, thiserror::Error)]
+pub enum ExperimentError {
+    /// The file cannot be read.
+    #[error("cannot read experiment file {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The TOML does not match the format (unknown field, wrong type, missing field).
+    #[error("experiment file {origin}: {message}")]
+    Format {
+        /// The file, or "the embedded default".
+        origin: String,
+        /// toml's message: names the field, its line and column.
+        message: String,
+    },
+    /// A value is out of range or inconsistent.
+    #[error("experiment file {origin}: {message}")]
+    Invalid {
+        /// The file, or "the embedded default".
+        origin: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl Experiment {
+    /// Loads and validates an experiment file.
+    pub fn load(path: &Path) -> Result<Self, ExperimentError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ExperimentError::Read {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Self::parse(&text, &path.display().to_string())
+    }
+
+    /// The embedded default experiment.
+    pub fn default_experiment() -> Self {
+        Self::parse(DEFAULT_EXPERIMENT, "(embedded default)")
+            .expect("the embedded default experiment is valid")
+    }
+
+    /// Parses and validates experiment TOML; `origin` names it in errors.
+    pub fn parse(text: &str, origin: &str) -> Result<Self, ExperimentError> {
+        let exp: Experiment = toml::from_str(text).map_err(|e| ExperimentError::Format {
+            origin: origin.to_string(),
+            message: e.to_string(),
+        })?;
+        exp.validate().map_err(|message| ExperimentError::Invalid {
+            origin: origin.to_string(),
+            message,
+        })?;
+        Ok(exp)
+    }
+
+    /// The S1 settings (present after validation of a `coin` experiment).
+    pub fn coin_settings(&self) -> &CoinSettings {
+        self.coin
+            .as_ref()
+            .expect("validated coin experiments have [coin]")
+    }
+
+    fn validate(&self) -> Result<(), String> {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
+            return Err(format!(
+                "`name` = {:?} must be non-empty letters, digits, `-`, `_` or `.`",
+                self.name
+            ));
+        }
+        match self.kind {
+            ExperimentKind::Graspability => {
+                return Err("`kind = \"graspability\"` (S0) is not built yet; this build runs `kind = \"coin\"`".into());
+            }
+            ExperimentKind::Coin => {}
+        }
+        let coin = self
+            .coin
+            .as_ref()
+            .ok_or("`kind = \"coin\"` needs a [coin] section")?;
+        if coin.episodes == 0 {
+            return Err("[coin] `episodes` must be at least 1".into());
+        }
+        if coin.epochs == 0 {
+            return Err("[coin] `epochs` must be at least 1".into());
+        }
+        if !(coin.alpha > 0.0 && coin.alpha <= 1.0) {
+            return Err(format!("[coin] `alpha` = {} must be in (0, 1]", coin.alpha));
+        }
+        if !(0.0..1.0).contains(&coin.gamma) {
+            return Err(format!("[coin] `gamma` = {} must be in [0, 1)", coin.gamma));
+        }
+        if coin.epsilon.is_empty() {
+            return Err("[coin] `epsilon` needs at least one value".into());
+        }
+        if let Some(e) = coin.epsilon.iter().find(|e| !(0.0..=1.0).contains(*e)) {
+            return Err(format!("[coin] `epsilon` value {e} must be in [0, 1]"));
+        }
+        if coin.seeds == 0 {
+            return Err("[coin] `seeds` must be at least 1".into());
+        }
+        if self.rigs.is_empty() {
+            return Err("at least one [[rigs]] entry is needed".into());
+        }
+        let mut ids: Vec<&str> = Vec::new();
+        for rig in &self.rigs {
+            if rig.id.is_empty()
+                || rig.id.len() > 32
+                || !rig
+                    .id
+                    .chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-')
+            {
+                return Err(format!(
+                    "rig id {:?} must be 1-32 letters, digits or `-`",
+                    rig.id
+                ));
+            }
+            if ids.contains(&rig.id.as_str()) {
+                return Err(format!("rig id {:?} appears twice", rig.id));
+            }
+            ids.push(&rig.id);
+            if rig.kind == RigKind::Real {
+                return Err(format!(
+                    "rig {:?}: `kind = \"real\"` needs the Dynamixel backends (issue 6); use \"sim\"",
+                    rig.id
+                ));
+            }
+            if !(rig.smart_camera_cycle_s > 0.0 && rig.smart_camera_cycle_s.is_finite()) {
+                return Err(format!(
+                    "rig {:?}: `smart_camera_cycle_s` must be positive",
+                    rig.id
+                ));
+            }
+        }
+        let t = &self.timeouts;
+        for (name, v) in [
+            ("connect_s", t.connect_s),
+            ("reply_s", t.reply_s),
+            ("stop_s", t.stop_s),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "[timeouts] `{name}` = {v} must be a positive number of seconds"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn err(text: &str) -> String {
+        Experiment::parse(text, "test.toml")
+            .unwrap_err()
+            .to_string()
+    }
+
+    const MINIMAL: &str = "name = \"t\"\nkind = \"coin\"\nseed = 1\n[coin]\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n";
+
+    #[test]
+    fn the_embedded_default_is_the_s1_paper_experiment() {
+        let e = Experiment::default_experiment();
+        let c = e.coin_settings();
+        assert_eq!(
+            (c.episodes, c.epochs, c.alpha, c.gamma),
+            (500, 50, 0.3, 0.7)
+        );
+        assert_eq!(c.epsilon, vec![1.0, 0.3]);
+        assert_eq!(e.rigs.len(), 1);
+    }
+
+    #[test]
+    fn a_minimal_file_takes_table_v_defaults() {
+        let e = Experiment::parse(MINIMAL, "t").unwrap();
+        assert_eq!(e.coin_settings(), &CoinSettings::default());
+    }
+
+    #[test]
+    fn an_unknown_field_is_named_with_its_place() {
+        let m = err(&MINIMAL.replace("[coin]\n", "[coin]\nepsilonn = [0.1]\n"));
+        assert!(m.contains("unknown field `epsilonn`"), "{m}");
+        assert!(m.contains("test.toml"), "{m}");
+        assert!(m.contains("line 5"), "{m}");
+        let m = err(&format!("colour = 1\n{MINIMAL}"));
+        assert!(m.contains("unknown field `colour`"), "{m}");
+        let m = err(&MINIMAL.replace("kind = \"sim\"", "kind = \"sim\"\nport = 3"));
+        assert!(m.contains("unknown field `port`"), "{m}");
+    }
+
+    #[test]
+    fn wrong_types_and_values_are_named() {
+        assert!(err(&MINIMAL.replace("seed = 1", "seed = \"one\"")).contains("seed"));
+        assert!(
+            err(&MINIMAL.replace("kind = \"coin\"", "kind = \"dice\""))
+                .contains("unknown variant `dice`")
+        );
+        assert!(
+            err(&MINIMAL.replace("[coin]\n", "[coin]\nalpha = 1.5\n")).contains("`alpha` = 1.5")
+        );
+        assert!(
+            err(&MINIMAL.replace("[coin]\n", "[coin]\nepsilon = [0.2, 2.0]\n"))
+                .contains("`epsilon` value 2")
+        );
+        assert!(err(&MINIMAL.replace("[coin]\n", "[coin]\nepisodes = 0\n")).contains("`episodes`"));
+        assert!(err(&MINIMAL.replace("[coin]\n", "")).contains("needs a [coin] section"));
+        assert!(err(&MINIMAL.replace("rig0", "rig 0")).contains("rig id"));
+        assert!(
+            err(&format!(
+                "{MINIMAL}[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n"
+            ))
+            .contains("appears twice")
+        );
+        assert!(
+            err(&MINIMAL.replace(
+                "kind = \"sim\"",
+                "kind = \"sim\"\ncamera_bind = \"nowhere\""
+            ))
+            .contains("camera_bind")
+        );
+        assert!(err(&MINIMAL.replace("name = \"t\"\n", "")).contains("missing field `name`"));
+        assert!(err(&MINIMAL.replace("\"coin\"", "\"graspability\"")).contains("not built yet"));
+    }
+}

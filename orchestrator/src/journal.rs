@@ -1,0 +1,195 @@
+//! The append-only journal: one JSON event per line, the orchestrator its single writer.
+//!
+//! Lines are flushed and fsynced in batches ([`SYNC_EVERY`] events) and at every run boundary,
+//! so a crash loses at most the last unsynced batch, never a line in the middle.
+
+use std::fs::{File, OpenOptions};
+use std::io::{BufRead, BufReader, BufWriter, Write};
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+use temper_protocol::control::EpisodeRecord;
+
+/// The journal's file name in the output folder.
+pub const JOURNAL_FILE: &str = "journal.jsonl";
+
+/// Events between two fsyncs.
+pub const SYNC_EVERY: usize = 256;
+
+/// One journal line.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "event", rename_all = "kebab-case")]
+pub enum Event {
+    /// The experiment started.
+    ExperimentStarted {
+        /// Experiment name.
+        name: String,
+        /// Experiment seed.
+        seed: u64,
+        /// Planned runs.
+        runs: usize,
+        /// Protocol version of this build.
+        protocol_version: u32,
+        /// temper's version.
+        temper_version: String,
+    },
+    /// A learner process was started on a rig.
+    RunStarted {
+        /// Run id.
+        run_id: String,
+        /// ε.
+        epsilon: f64,
+        /// Seed index.
+        seed_index: u32,
+        /// The rig it drives.
+        rig: String,
+    },
+    /// One finished episode.
+    Episode {
+        /// The rig that ran it.
+        rig: String,
+        /// The learner's record.
+        #[serde(flatten)]
+        record: EpisodeRecord,
+    },
+    /// A run finished all its episodes.
+    RunFinished {
+        /// Run id.
+        run_id: String,
+        /// Episode records the learner sent.
+        episodes: u32,
+    },
+    /// A process ended unexpectedly.
+    ActorFailed {
+        /// Actor kind.
+        kind: String,
+        /// Rig (or run id).
+        rig: String,
+        /// Its pid.
+        pid: u32,
+        /// Exit status as text.
+        status: String,
+    },
+    /// The experiment ended.
+    ExperimentEnded {
+        /// `complete`, `failed: …` or `interrupted`.
+        status: String,
+        /// Runs finished.
+        runs_finished: usize,
+    },
+}
+
+/// The journal writer.
+pub struct Journal {
+    path: PathBuf,
+    out: BufWriter<File>,
+    unsynced: usize,
+}
+
+impl Journal {
+    /// Opens (creating) the journal in `dir` for appending.
+    pub fn open(dir: &Path) -> std::io::Result<Self> {
+        let path = dir.join(JOURNAL_FILE);
+        let file = OpenOptions::new().create(true).append(true).open(&path)?;
+        Ok(Self {
+            path,
+            out: BufWriter::new(file),
+            unsynced: 0,
+        })
+    }
+
+    /// Appends one event; syncs when a batch is full.
+    pub fn append(&mut self, event: &Event) -> std::io::Result<()> {
+        serde_json::to_writer(&mut self.out, event)?;
+        self.out.write_all(b"\n")?;
+        self.unsynced += 1;
+        if self.unsynced >= SYNC_EVERY {
+            self.sync()?;
+        }
+        Ok(())
+    }
+
+    /// Flushes and fsyncs everything appended so far.
+    pub fn sync(&mut self) -> std::io::Result<()> {
+        self.out.flush()?;
+        self.out.get_ref().sync_data()?;
+        self.unsynced = 0;
+        Ok(())
+    }
+
+    /// The journal's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// Reads a journal. A torn last line (a crash mid-write) is reported and skipped; a bad line
+/// elsewhere is an error naming its line number.
+pub fn read(path: &Path) -> anyhow::Result<Vec<Event>> {
+    let file = File::open(path)
+        .map_err(|e| anyhow::anyhow!("cannot open journal {}: {e}", path.display()))?;
+    let lines: Vec<String> = BufReader::new(file).lines().collect::<Result<_, _>>()?;
+    let mut events = Vec::with_capacity(lines.len());
+    for (i, line) in lines.iter().enumerate() {
+        match serde_json::from_str(line) {
+            Ok(ev) => events.push(ev),
+            Err(e) if i + 1 == lines.len() => {
+                tracing::warn!(
+                    "journal {}: ignoring torn last line {}: {e}",
+                    path.display(),
+                    i + 1
+                )
+            }
+            Err(e) => anyhow::bail!("journal {} line {}: {e}", path.display(), i + 1),
+        }
+    }
+    Ok(events)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use temper_protocol::control::{CoinEnding, Phase};
+
+    fn episode(n: u32) -> Event {
+        Event::Episode {
+            rig: "rig0".into(),
+            record: EpisodeRecord {
+                run_id: "r".into(),
+                episode: n,
+                phase: Phase::Train,
+                seed: 7,
+                actions: 24,
+                clamped: 0,
+                episode_return: -4.0,
+                ending: CoinEnding::ClosedCoinGone,
+                grasp_time_s: 5.04,
+                malformed_datagrams: 0,
+            },
+        }
+    }
+
+    #[test]
+    fn appends_and_reads_back_skipping_only_a_torn_last_line() {
+        let dir = std::env::temp_dir().join(format!("temper-journal-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let _ = std::fs::remove_file(dir.join(JOURNAL_FILE));
+        let mut j = Journal::open(&dir).unwrap();
+        for n in 0..3 {
+            j.append(&episode(n)).unwrap();
+        }
+        j.sync().unwrap();
+        assert_eq!(
+            read(j.path()).unwrap(),
+            vec![episode(0), episode(1), episode(2)]
+        );
+        let mut raw = std::fs::read(j.path()).unwrap();
+        raw.extend_from_slice(b"{\"event\":\"epis");
+        std::fs::write(j.path(), &raw).unwrap();
+        assert_eq!(read(j.path()).unwrap().len(), 3);
+        raw.extend_from_slice(b"\n{}\n");
+        std::fs::write(j.path(), &raw).unwrap();
+        assert!(read(j.path()).unwrap_err().to_string().contains("line 4"));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

@@ -1,0 +1,187 @@
+//! Starting actor processes (`temper actor <kind> …` of this very binary) and stopping them.
+
+use std::process::{ExitStatus, Stdio};
+use std::time::Duration;
+
+use temper_protocol::control::ActorKind;
+use tokio::sync::mpsc::UnboundedSender;
+
+/// What a process is for.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Purpose {
+    /// Part of a rig.
+    Rig(String),
+    /// The learner of a run (index into the plan) on a rig.
+    Learner {
+        /// Run index.
+        run: usize,
+        /// The rig it drives.
+        rig: String,
+    },
+}
+
+/// A started process.
+#[derive(Debug, Clone)]
+pub struct Proc {
+    /// Index in the process table.
+    pub id: usize,
+    /// Actor kind.
+    pub kind: ActorKind,
+    /// What it is for.
+    pub purpose: Purpose,
+    /// OS pid.
+    pub pid: u32,
+    /// Set once the process has exited.
+    pub exited: Option<ExitStatus>,
+}
+
+impl Proc {
+    /// "camera on rig0 (pid 123)".
+    pub fn describe(&self) -> String {
+        match &self.purpose {
+            Purpose::Rig(rig) => format!("{} on {rig} (pid {})", self.kind, self.pid),
+            Purpose::Learner { run, rig } => {
+                format!("learner of run #{run} on {rig} (pid {})", self.pid)
+            }
+        }
+    }
+}
+
+/// The process table: spawns children and reports their exits on a channel.
+pub struct Processes {
+    domain: String,
+    procs: Vec<Proc>,
+    exits: UnboundedSender<(usize, ExitStatus)>,
+}
+
+impl Processes {
+    /// A table whose children join `domain` and report exits to `exits`.
+    pub fn new(domain: &str, exits: UnboundedSender<(usize, ExitStatus)>) -> Self {
+        Self {
+            domain: domain.to_string(),
+            procs: Vec::new(),
+            exits,
+        }
+    }
+
+    /// Starts `temper actor <kind> --domain … --rig <rig> --config <json>`.
+    pub fn spawn(
+        &mut self,
+        kind: ActorKind,
+        rig: &str,
+        config_json: &str,
+        purpose: Purpose,
+    ) -> anyhow::Result<&Proc> {
+        let exe = std::env::current_exe()?;
+        let mut child = tokio::process::Command::new(exe)
+            .args([
+                "actor",
+                kind.name(),
+                "--domain",
+                &self.domain,
+                "--rig",
+                rig,
+                "--config",
+                config_json,
+            ])
+            .stdin(Stdio::null())
+            .kill_on_drop(true)
+            .spawn()
+            .map_err(|e| anyhow::anyhow!("cannot start {kind} for {rig}: {e}"))?;
+        let pid = child
+            .id()
+            .ok_or_else(|| anyhow::anyhow!("{kind} for {rig} exited at once"))?;
+        let id = self.procs.len();
+        let tx = self.exits.clone();
+        tokio::spawn(async move {
+            if let Ok(status) = child.wait().await {
+                let _ = tx.send((id, status));
+            }
+        });
+        tracing::debug!("started {kind} for {rig}: pid {pid}");
+        self.procs.push(Proc {
+            id,
+            kind,
+            purpose,
+            pid,
+            exited: None,
+        });
+        Ok(&self.procs[id])
+    }
+
+    /// Records an exit; returns the process.
+    pub fn exited(&mut self, id: usize, status: ExitStatus) -> &Proc {
+        self.procs[id].exited = Some(status);
+        &self.procs[id]
+    }
+
+    /// Processes still running.
+    pub fn running(&self) -> impl Iterator<Item = &Proc> {
+        self.procs.iter().filter(|p| p.exited.is_none())
+    }
+
+    /// Sends `signal` to the running learner of run `run`.
+    pub fn signal_learner(&self, run: usize, signal: i32) {
+        for p in self
+            .running()
+            .filter(|p| matches!(&p.purpose, Purpose::Learner { run: r, .. } if *r == run))
+        {
+            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
+            unsafe { libc::kill(p.pid as i32, signal) };
+        }
+    }
+
+    /// Sends `signal` to every running process.
+    pub fn signal_all(&self, signal: i32) {
+        for p in self.running() {
+            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
+            unsafe { libc::kill(p.pid as i32, signal) };
+        }
+    }
+
+    /// Asks every running process to stop (SIGTERM), waits up to `grace` for the exits on
+    /// `exits`, then kills (SIGKILL) and reaps the rest.
+    pub async fn stop_all(
+        &mut self,
+        exits: &mut tokio::sync::mpsc::UnboundedReceiver<(usize, ExitStatus)>,
+        grace: Duration,
+    ) {
+        self.signal_all(libc::SIGTERM);
+        let deadline = tokio::time::Instant::now() + grace;
+        while self.running().next().is_some() {
+            match tokio::time::timeout_at(deadline, exits.recv()).await {
+                Ok(Some((id, status))) => {
+                    self.exited(id, status);
+                }
+                Ok(None) => break,
+                Err(_) => {
+                    for p in self.running() {
+                        tracing::warn!(
+                            "{} did not stop within {grace:?}: killing it",
+                            p.describe()
+                        );
+                    }
+                    self.signal_all(libc::SIGKILL);
+                    while self.running().next().is_some() {
+                        match exits.recv().await {
+                            Some((id, status)) => {
+                                self.exited(id, status);
+                            }
+                            None => break,
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// "exit code 3", "killed by signal 9".
+pub fn describe_status(status: &ExitStatus) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match (status.code(), status.signal()) {
+        (Some(c), _) => format!("exit code {c}"),
+        (None, Some(s)) => format!("killed by signal {s}"),
+        _ => "unknown status".into(),
+    }
+}

@@ -1,0 +1,218 @@
+//! End to end: bad input gets a clear error and nothing crashes.
+
+mod common;
+
+use std::net::UdpSocket;
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use common::*;
+use temper_protocol::Header;
+use temper_protocol::arm::{ArmGoal, ArmGoalTopic, ArmMotion, ArmOutcome, ArmStatusTopic};
+use temper_protocol::control::ActorKind;
+use temper_runtime::channel::{Receiver, Role, Sender};
+use temper_runtime::{Actor, ActorArgs, SpinBudget};
+
+/// Rig actors started by hand in their own domain, stopped (SIGTERM) and checked on drop.
+struct HandRig {
+    domain: String,
+    actors: Vec<Guard>,
+}
+
+impl HandRig {
+    fn start(tag: &str, kinds: &[&str]) -> Self {
+        let domain = format!("temper_{}_{tag}_", std::process::id());
+        let actors = kinds
+            .iter()
+            .map(|k| {
+                let mut cmd = temper();
+                cmd.args(["actor", k, "--domain", &domain, "--rig", "rig0"]);
+                Guard::spawn(cmd)
+            })
+            .collect();
+        Self { domain, actors }
+    }
+
+    fn stop(mut self) {
+        for a in &self.actors {
+            a.signal(libc::SIGTERM);
+        }
+        for a in &mut self.actors {
+            let status = a.wait_for(Duration::from_secs(20));
+            assert!(
+                status.success(),
+                "an actor failed to stop cleanly: {status:?}"
+            );
+        }
+        assert_eq!(
+            shm_left(&self.domain),
+            Vec::<String>::new(),
+            "shared memory left behind"
+        );
+        remove_global_mgmt(&self.domain);
+    }
+}
+
+#[test]
+fn an_unknown_field_in_the_experiment_file_is_named_and_nothing_starts() {
+    let dir = scratch("bad-field");
+    let exp = coin_experiment(&dir, "bad", 5, "[1.0]", "colour = \"red\"\n");
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out"));
+    let (status, _out, err) = run(cmd, Duration::from_secs(30));
+    assert_eq!(status.code(), Some(1));
+    assert!(err.contains("unknown field `colour`"), "{err}");
+    assert!(err.contains("bad.toml"), "{err}");
+    assert!(
+        !dir.join("out").exists(),
+        "nothing may be started or written"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_learner_of_another_protocol_version_is_refused_naming_both_versions() {
+    let rig = HandRig::start(
+        "proto",
+        &["simulator", "gripper-driver", "arm-driver", "camera"],
+    );
+    let mut cmd = temper();
+    cmd.args([
+        "actor",
+        "learner",
+        "--domain",
+        &rig.domain,
+        "--rig",
+        "rig0",
+        "--as-protocol-version",
+        "2",
+    ]);
+    let (status, _out, err) = run(cmd, Duration::from_secs(60));
+    assert!(!status.success());
+    let v = temper_protocol::PROTOCOL_VERSION;
+    assert!(
+        err.contains(&format!("protocol {v}")) && err.contains("protocol 2"),
+        "{err}"
+    );
+    assert!(err.contains("mismatch"), "{err}");
+    rig.stop();
+}
+
+#[test]
+fn a_goal_outside_the_arm_envelope_is_refused_and_the_driver_keeps_serving() {
+    let rig = HandRig::start("arm", &["simulator", "arm-driver"]);
+    let args = ActorArgs::new(&rig.domain, "rig0");
+    let actor = Actor::with_shutdown(
+        ActorKind::Learner,
+        &args,
+        temper_runtime::shutdown::Shutdown::never(),
+    )
+    .unwrap();
+    let wait = Role::Connect(Duration::from_secs(30));
+    let goals = Sender::<ArmGoalTopic>::open(&actor, wait).unwrap();
+    let status = Receiver::<ArmStatusTopic>::open(&actor, wait).unwrap();
+    goals
+        .wait_for_receiver(&actor, Duration::from_secs(30))
+        .unwrap();
+    let ask = |seq: u64, motion: ArmMotion, target_mm: [f32; 2]| {
+        goals
+            .request(ArmGoal {
+                header: Header::new(seq, 1),
+                motion: motion as u32,
+                target_mm,
+            })
+            .unwrap();
+        status
+            .recv_reply(&actor, seq, Duration::from_secs(10), SpinBudget::default())
+            .unwrap()
+    };
+    let refused = ask(1, ArmMotion::OverTarget, [900.0, 0.0]);
+    assert_eq!(
+        ArmOutcome::from_wire(refused.outcome),
+        Some(ArmOutcome::Refused)
+    );
+    assert!(
+        refused.reason.as_str().contains("envelope"),
+        "{:?}",
+        refused.reason
+    );
+    let nan = ask(2, ArmMotion::OverTarget, [f32::NAN, 0.0]);
+    assert_eq!(
+        ArmOutcome::from_wire(nan.outcome),
+        Some(ArmOutcome::Refused)
+    );
+    let ok = ask(3, ArmMotion::OverTarget, [10.0, -20.0]);
+    assert_eq!(
+        ArmOutcome::from_wire(ok.outcome),
+        Some(ArmOutcome::Reached),
+        "{:?}",
+        ok.reason
+    );
+    drop((goals, status, actor));
+    rig.stop();
+}
+
+#[test]
+fn a_garbage_flood_on_the_camera_port_is_counted_and_the_run_completes() {
+    let dir = scratch("flood");
+    let port = UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let exp = coin_experiment(
+        &dir,
+        "flood",
+        40,
+        "[0.3]",
+        &format!("camera_bind = \"127.0.0.1:{port}\"\n"),
+    );
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(Stdio::null());
+    let mut orch = Guard::spawn(cmd);
+    let flooder = UdpSocket::bind("127.0.0.1:0").unwrap();
+    let garbage: [&[u8]; 5] = [
+        b"\xff\xfe\x00garbage",
+        b"1,2",
+        b"NaN,1,2\n",
+        b"1,2,3,4,5",
+        &[b'9'; 400],
+    ];
+    let start = Instant::now();
+    let mut sent = 0u64;
+    // Bounded: at most 20 s or 200k datagrams, stopping as soon as the run ends.
+    while orch.child.try_wait().unwrap().is_none()
+        && start.elapsed() < Duration::from_secs(20)
+        && sent < 200_000
+    {
+        for g in garbage {
+            let _ = flooder.send_to(g, ("127.0.0.1", port));
+            sent += 1;
+        }
+        if sent % 500 == 0 {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    }
+    let status = orch.wait_for(Duration::from_secs(300));
+    assert!(
+        status.success(),
+        "the run must survive the flood: {status:?}"
+    );
+    let events = journal(&dir.join("out"));
+    let malformed = events
+        .iter()
+        .filter(|e| e["event"] == "episode")
+        .filter_map(|e| e["malformed_datagrams"].as_u64())
+        .max()
+        .unwrap();
+    assert!(malformed > 0, "the camera counted no malformed datagram");
+    assert_eq!(
+        events.iter().filter(|e| e["event"] == "episode").count(),
+        43
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}

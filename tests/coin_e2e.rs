@@ -1,0 +1,198 @@
+//! End to end: S1 coin experiments through real `temper` processes.
+
+mod common;
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::time::{Duration, Instant};
+
+use common::*;
+
+const LIMIT: Duration = Duration::from_secs(300);
+
+/// Every episode journaled exactly once, per run: `episodes` training and 3 greedy.
+fn check_journal(dir: &std::path::Path, runs: usize, episodes: u64) {
+    let events = journal(dir);
+    let mut per_run: BTreeMap<String, BTreeSet<(String, u64)>> = BTreeMap::new();
+    let mut lines = 0;
+    for e in events.iter().filter(|e| e["event"] == "episode") {
+        lines += 1;
+        let key = (
+            e["phase"].as_str().unwrap().to_string(),
+            e["episode"].as_u64().unwrap(),
+        );
+        assert!(
+            per_run
+                .entry(e["run_id"].as_str().unwrap().into())
+                .or_default()
+                .insert(key),
+            "duplicate {e}"
+        );
+    }
+    assert_eq!(per_run.len(), runs);
+    for (run, eps) in &per_run {
+        let train: Vec<u64> = eps
+            .iter()
+            .filter(|(p, _)| p == "train")
+            .map(|(_, n)| *n)
+            .collect();
+        let greedy: Vec<u64> = eps
+            .iter()
+            .filter(|(p, _)| p == "greedy")
+            .map(|(_, n)| *n)
+            .collect();
+        assert_eq!(train, (0..episodes).collect::<Vec<_>>(), "run {run}");
+        assert_eq!(greedy, vec![0, 1, 2], "run {run}");
+    }
+    assert_eq!(lines, runs * (episodes as usize + 3));
+    assert_eq!(
+        events
+            .iter()
+            .filter(|e| e["event"] == "run-finished")
+            .count(),
+        runs
+    );
+    let last = events.last().unwrap();
+    assert_eq!(last["event"], "experiment-ended");
+    assert_eq!(last["status"], "complete");
+}
+
+#[test]
+fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce() {
+    let dir = scratch("coin-twice");
+    let exp = coin_experiment(&dir, "coin-e2e", 30, "[1.0, 0.3]", "");
+    let mut summaries = Vec::new();
+    for out in ["a", "b"] {
+        let mut cmd = temper();
+        cmd.arg("run").arg(&exp).arg("--out").arg(dir.join(out));
+        let mut cmd_guarded = cmd;
+        cmd_guarded.stdout(std::process::Stdio::piped());
+        let (status, stdout, stderr) = run(cmd_guarded, LIMIT);
+        assert!(status.success(), "temper run failed: {stdout}\n{stderr}");
+        assert!(stdout.contains("outputs:"), "{stdout}");
+        check_journal(&dir.join(out), 2, 30);
+        for f in [
+            "summary.csv",
+            "report.md",
+            "fig10_returns.svg",
+            "fig9_greedy.svg",
+            "experiment.toml",
+        ] {
+            assert!(dir.join(out).join(f).exists(), "{f} missing");
+        }
+        summaries.push(std::fs::read(dir.join(out).join("summary.csv")).unwrap());
+    }
+    assert_eq!(
+        summaries[0], summaries[1],
+        "summary.csv differs between two runs of one experiment"
+    );
+    assert_eq!(String::from_utf8_lossy(&summaries[0]).lines().count(), 3);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_rig_runs_as_separate_processes_and_ctrl_c_leaves_nothing_behind() {
+    let dir = scratch("coin-ctrl-c");
+    let exp = coin_experiment(&dir, "coin-long", 500, "[1.0]", "");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::null());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+
+    // Every actor kind appears as its own OS process in this run's domain.
+    let kinds = [
+        "simulator",
+        "gripper-driver",
+        "arm-driver",
+        "camera",
+        "learner",
+    ];
+    let start = Instant::now();
+    let mut seen = BTreeMap::new();
+    while seen.len() < kinds.len() {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "only saw {seen:?}"
+        );
+        for (pid, argv) in processes_with_arg(&domain) {
+            if let Some(k) = kinds.iter().find(|k| argv.iter().any(|a| a == *k)) {
+                seen.insert(*k, pid);
+            }
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let pids: BTreeSet<u32> = seen.values().copied().collect();
+    assert_eq!(
+        pids.len(),
+        kinds.len(),
+        "actors must be distinct processes: {seen:?}"
+    );
+    assert!(!pids.contains(&orch.pid()));
+    // The episodes flow: wait for journaled episodes, then press Ctrl-C (SIGINT to the group).
+    let journal_path = dir.join("out").join("journal.jsonl");
+    while std::fs::read_to_string(&journal_path)
+        .map(|j| j.matches("\"episode\"").count())
+        .unwrap_or(0)
+        < 1
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "no episode journaled"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    orch.signal_group(libc::SIGINT);
+    let status = orch.wait_for(Duration::from_secs(30));
+    assert_eq!(status.code(), Some(130), "Ctrl-C exit status");
+    assert!(
+        processes_with_arg(&domain).is_empty(),
+        "processes left: {:?}",
+        processes_with_arg(&domain)
+    );
+    assert_eq!(
+        shm_left(&domain),
+        Vec::<String>::new(),
+        "shared memory left behind"
+    );
+    let events = journal(&dir.join("out"));
+    assert_eq!(events.last().unwrap()["status"], "interrupted");
+    remove_global_mgmt(&domain);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn sigterm_to_the_orchestrator_alone_stops_every_child() {
+    let dir = scratch("coin-sigterm");
+    let exp = coin_experiment(&dir, "coin-term", 500, "[1.0]", "");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::null());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    let start = Instant::now();
+    while processes_with_arg(&domain)
+        .iter()
+        .filter(|(_, a)| a.iter().any(|x| x == "learner"))
+        .count()
+        == 0
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "learner never started"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    orch.signal(libc::SIGTERM);
+    let status = orch.wait_for(Duration::from_secs(30));
+    assert_eq!(status.code(), Some(130));
+    assert!(processes_with_arg(&domain).is_empty());
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    remove_global_mgmt(&domain);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
