@@ -196,3 +196,43 @@ fn sigterm_to_the_orchestrator_alone_stops_every_child() {
     remove_global_mgmt(&domain);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans_up() {
+    let dir = scratch("coin-kill9");
+    let exp = coin_experiment(&dir, "coin-kill", 500, "[1.0]", "");
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out")).stdout(std::process::Stdio::null());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    let start = Instant::now();
+    while processes_with_arg(&domain).iter().filter(|(_, a)| a.iter().any(|x| x == "learner")).count() == 0 {
+        assert!(start.elapsed() < Duration::from_secs(60), "learner never started");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    orch.signal(libc::SIGKILL);
+    orch.wait_for(Duration::from_secs(10));
+    // The children get SIGTERM from the kernel (parent-death signal) and stop by themselves.
+    let start = Instant::now();
+    while !processes_with_arg(&domain).is_empty() {
+        assert!(start.elapsed() < Duration::from_secs(30), "orphans: {:?}", processes_with_arg(&domain));
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    // The orchestrator's own node died with it; the next start (here `temper cleanup`, which
+    // every `temper run` does first) removes what it left.
+    let mut cleanup = temper();
+    cleanup.arg("cleanup");
+    let (status, out, _) = run(cleanup, Duration::from_secs(30));
+    assert!(status.success(), "{out}");
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    let nodes_left = std::fs::read_dir("/tmp/iceoryx2/nodes")
+        .map(|rd| {
+            rd.flatten()
+                .flat_map(|n| std::fs::read_dir(n.path()).into_iter().flatten().flatten())
+                .filter(|f| f.file_name().to_string_lossy().starts_with(&domain))
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(nodes_left, 0, "node records of the crashed run are left");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -185,7 +185,7 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Cleanup => {
             let n = deployment::clean_stale_domains();
-            println!("removed {n} leftover shared-memory file(s) of crashed runs");
+            println!("removed {n} leftover iceoryx2 file(s) of crashed runs");
             Ok(ExitCode::SUCCESS)
         }
         Command::DefaultExperiment => {

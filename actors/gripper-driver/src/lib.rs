@@ -1,1 +1,27 @@
-//! Finger steps, limits and load; backends: sim (Dynamixel later).
+//! temper-gripper-driver: the finger steps, limits and loads of S1's under-actuated gripper.
+//!
+//! The driver turns S1 Table I actions into Dynamixel goal positions (S1 Table II counts) and
+//! reports the S1 state of each finger: its step index `i_k = (open_k − pos_k)/50 ∈ 0..=24`,
+//! whether it is closed (at the last step, or loaded at or above its close load), and whether
+//! the command pushed it past its closed limit (the learner's −10).
+//!
+//! - [`Fingers`] and [`FingerCalibration`]: the pure state encoding and [`Fingers::plan_step`].
+//! - [`GripperService`]: one command in, one status out, around any [`GripperBackend`].
+//! - [`SimBackend`]: the simulator's servo bus over iceoryx2 (a Dynamixel backend comes later).
+//! - [`run`]: the actor serving `gripper/command` → `gripper/status`.
+
+mod backend;
+mod calibration;
+mod command;
+mod config;
+mod plan;
+mod serve;
+mod sim_backend;
+
+pub use backend::{BackendFault, BackendKind, FingerReadings, GripperBackend};
+pub use calibration::{FingerCalibration, Fingers, STEP_COUNTS, STEPS, load_magnitude};
+pub use command::{CommandError, GripperRequest, GripperService, decode};
+pub use config::{Config, ConfigError};
+pub use plan::StepPlan;
+pub use serve::run;
+pub use sim_backend::{SimBackend, readings_from};

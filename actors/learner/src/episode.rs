@@ -7,7 +7,7 @@ use temper_protocol::arm::ArmMotion;
 use temper_protocol::control::{CoinEnding, EpisodeRecord, Phase};
 
 use crate::config::{CoinLearnerConfig, ConfigError};
-use crate::policy::eps_greedy;
+use crate::policy::{eps_greedy, effective_actions, greedy_among};
 use crate::qtable::{Next, QTable};
 use crate::reward::{step_reward, terminal};
 use crate::rig::{CoinRig, RigError};
@@ -92,10 +92,18 @@ impl CoinLearner {
         // Grasp time runs from the gripper's clock when the first action starts (just after
         // the open) to the end of the last action.
         let mut last_ns = open.device_time_ns;
+        let mut closed_now = open.closed;
 
         for epoch in 0..epochs {
-            let a = eps_greedy(self.q.row(s), epsilon, &mut self.rng);
+            let a = if learns {
+                eps_greedy(self.q.row(s), epsilon, &mut self.rng)
+            } else {
+                // [I] The frozen greedy policy skips actions that would only push closed
+                // fingers (unvisited actions keep the optimistic Q₀ = 0 and would trap it).
+                greedy_among(self.q.row(s), effective_actions(closed_now), &mut self.rng)
+            };
             let after = rig.step(a)?;
+            closed_now = after.closed;
             let s2 = after.state()?;
             last_ns = after.device_time_ns;
             record.actions += 1;
@@ -263,7 +271,7 @@ mod tests {
     }
 
     #[test]
-    fn greedy_phase_uses_epsilon_zero_learns_nothing_and_counts_clamps() {
+    fn greedy_phase_uses_epsilon_zero_learns_nothing_and_skips_futile_actions() {
         // ε = 1 in training would be uniform; the greedy phase must still follow Q.
         let mut l = learner(50, 1.0);
         prefer(&mut l, FingerAction::CloseFinger1);
@@ -273,17 +281,16 @@ mod tests {
         assert_eq!(*l.q(), before, "the greedy phase must not update Q");
         assert_eq!(rec.phase, Phase::Greedy);
         assert_eq!(rec.seed, l.config().episode_seed(Phase::Greedy, 2));
-        assert!(
-            rig.calls
-                .iter()
-                .filter(|c| matches!(c, Call::Step(_)))
-                .all(|c| *c == Call::Step(FingerAction::CloseFinger1))
-        );
-        // Finger 1 closes in 24 actions, then 26 actions push it past its limit.
-        assert_eq!(rec.actions, 50);
-        assert_eq!(rec.clamped, 26);
-        assert_eq!(rec.ending, CoinEnding::LimitCoinThere);
-        let expected = -24.0 + 26.0 * -11.0 - 30.0;
+        let steps: Vec<&Call> = rig.calls.iter().filter(|c| matches!(c, Call::Step(_))).collect();
+        // Finger 1 first (Q prefers it) for 24 actions; once it is closed, action 0 would only
+        // push it past its limit, so the policy closes finger 2 with actions 1 or 2.
+        assert!(steps[..24].iter().all(|c| **c == Call::Step(FingerAction::CloseFinger1)));
+        assert!(steps[24..].iter().all(|c| **c != Call::Step(FingerAction::CloseFinger1)));
+        assert_eq!(rec.actions, 48);
+        assert_eq!(rec.ending, CoinEnding::ClosedCoinGone);
+        let both = steps[24..].iter().filter(|c| ***c == Call::Step(FingerAction::CloseBoth)).count() as u32;
+        assert_eq!(rec.clamped, both);
+        let expected = -48.0 - 10.0 * f64::from(both) + 20.0;
         assert!((rec.episode_return - expected).abs() < 1e-12, "{rec:?}");
     }
 

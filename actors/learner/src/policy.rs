@@ -26,11 +26,18 @@ pub fn uniform(rng: &mut ChaCha8Rng) -> FingerAction {
 
 /// An action of highest Q, ties broken uniformly at random (Q₀ = 0 makes ties common early).
 pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> FingerAction {
-    let best = row.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    greedy_among(row, [true; ACTION_COUNT], rng)
+}
+
+/// An action of highest Q among the `allowed` ones, ties broken uniformly at random; with
+/// nothing allowed, among all.
+pub fn greedy_among(row: &QRow, allowed: [bool; ACTION_COUNT], rng: &mut ChaCha8Rng) -> FingerAction {
+    let allowed = if allowed.contains(&true) { allowed } else { [true; ACTION_COUNT] };
+    let best = row.iter().zip(allowed).filter(|(_, ok)| *ok).map(|(q, _)| *q).fold(f64::NEG_INFINITY, f64::max);
     let mut ties = [FingerAction::CloseFinger1; ACTION_COUNT];
     let mut n = 0;
-    for (a, &q) in FingerAction::ALL.into_iter().zip(row) {
-        if q == best {
+    for ((a, &q), ok) in FingerAction::ALL.into_iter().zip(row).zip(allowed) {
+        if ok && q == best {
             ties[n] = a;
             n += 1;
         }
@@ -41,6 +48,13 @@ pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> FingerAction {
         1 => ties[0],
         _ => ties[rng.random_range(0..n)],
     }
+}
+
+/// The actions that move at least one finger that is not closed. An action that moves only
+/// closed fingers cannot change the state (the driver clamps it), so a frozen greedy policy
+/// that picked it would repeat it until the epoch limit.
+pub fn effective_actions(closed: [bool; 2]) -> [bool; ACTION_COUNT] {
+    FingerAction::ALL.map(|a| a.moves().iter().zip(closed).any(|(m, c)| *m && !c))
 }
 
 #[cfg(test)]
@@ -115,5 +129,17 @@ mod tests {
     fn a_nan_row_still_yields_an_action() {
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let _ = greedy(&[f64::NAN; 3], &mut rng);
+    }
+
+    #[test]
+    fn futile_actions_are_those_moving_only_closed_fingers() {
+        assert_eq!(effective_actions([false, false]), [true, true, true]);
+        assert_eq!(effective_actions([true, false]), [false, true, true]);
+        assert_eq!(effective_actions([false, true]), [true, false, true]);
+        assert_eq!(effective_actions([true, true]), [false, false, false]);
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let row = [5.0, 1.0, 2.0];
+        assert_eq!(greedy_among(&row, [false, true, true], &mut rng), FingerAction::CloseBoth);
+        assert_eq!(greedy_among(&row, [false, false, false], &mut rng), FingerAction::CloseFinger1);
     }
 }

@@ -14,6 +14,10 @@ use crate::RuntimeError;
 
 /// Where iceoryx2 keeps its shared memory.
 pub const SHM_DIR: &str = "/dev/shm";
+/// Where iceoryx2 (default root path) records its nodes, one folder per node.
+pub const NODE_DIR: &str = "/tmp/iceoryx2/nodes";
+/// Where iceoryx2 (default root path) keeps its static service records.
+pub const SERVICE_DIR: &str = "/tmp/iceoryx2/services";
 /// Prefix of every temper domain.
 pub const DOMAIN_PREFIX: &str = "temper_";
 
@@ -96,22 +100,33 @@ impl Domain {
                 tracing::warn!("cannot remove the resources of dead node {id:?}: {e:?}");
             }
         }
+        // What iceoryx2 could not attribute (a node record half removed by hand, an
+        // "undefined" node) goes by name: shared memory, static service records, and node
+        // folders that hold only this domain's files.
         let mut removed = 0;
-        for file in list_dir(Path::new(SHM_DIR))
-            .into_iter()
-            .filter(|f| f.starts_with(&self.prefix))
-        {
-            if std::fs::remove_file(Path::new(SHM_DIR).join(&file)).is_ok() {
-                removed += 1;
+        for dir in [SHM_DIR, SERVICE_DIR] {
+            for file in list_dir(Path::new(dir)).into_iter().filter(|f| f.starts_with(&self.prefix)) {
+                removed += usize::from(std::fs::remove_file(Path::new(dir).join(&file)).is_ok());
+            }
+        }
+        for node in list_dir(Path::new(NODE_DIR)) {
+            let path = Path::new(NODE_DIR).join(&node);
+            let files = list_dir(&path);
+            if !files.is_empty() && files.iter().all(|f| f.starts_with(&self.prefix)) {
+                removed += files.len();
+                let _ = std::fs::remove_dir_all(&path);
             }
         }
         Ok(removed)
     }
 
-    /// Every temper domain that has files in /dev/shm.
+    /// Every temper domain that has files in /dev/shm or node records under iceoryx2's root.
     pub fn all_on_host() -> Vec<Domain> {
+        let node_dir = Path::new(NODE_DIR);
+        let node_files = list_dir(node_dir).into_iter().flat_map(|node| list_dir(&node_dir.join(node)));
         let mut prefixes: Vec<String> = list_dir(Path::new(SHM_DIR))
             .into_iter()
+            .chain(node_files)
             .filter_map(|f| domain_of_file(&f).map(str::to_string))
             .collect();
         prefixes.sort();

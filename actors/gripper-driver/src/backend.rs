@@ -1,0 +1,64 @@
+//! The backend interface: what the driver needs from a servo bus, simulated or real.
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+/// Which backend drives the fingers.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum BackendKind {
+    /// The simulator's servo bus over iceoryx2 ([`crate::SimBackend`]).
+    #[default]
+    Sim,
+}
+
+/// Present position and load of both finger servos, and the device's clock.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct FingerReadings {
+    /// Present position per finger, counts.
+    pub position: [u16; 2],
+    /// Present load per finger, raw Dynamixel value (0–1023 CCW, 1024–2047 CW).
+    pub load: [u16; 2],
+    /// The device's clock, ns: simulated time on a sim rig, monotonic time on a real one.
+    pub device_time_ns: u64,
+}
+
+/// Why a backend could not read or write the servos.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum BackendFault {
+    /// The bus did not answer in time.
+    #[error("servo bus did not reply to request {seq} within {waited:?}")]
+    Timeout {
+        /// The request's sequence number.
+        seq: u64,
+        /// How long we waited.
+        waited: Duration,
+    },
+    /// A servo reported Dynamixel error bits.
+    #[error("servo {id} reported error bits {bits:#04x}")]
+    ServoError {
+        /// The servo's id.
+        id: u8,
+        /// Its Dynamixel error byte.
+        bits: u8,
+    },
+    /// The reply was malformed (wrong servo count, wrong sequence, …).
+    #[error("bad reply from the servo bus: {0}")]
+    BadReply(String),
+    /// The transport to the bus failed (no peer, IPC error, shutdown).
+    #[error("servo bus transport: {0}")]
+    Transport(String),
+}
+
+/// A servo bus with the two finger servos on it: the one seam between sim and hardware.
+pub trait GripperBackend {
+    /// Reads present position and load of both fingers.
+    fn read(&mut self) -> Result<FingerReadings, BackendFault>;
+
+    /// Writes both goal positions and returns the readings once the motion took effect.
+    fn write_goals(&mut self, goals: [u16; 2]) -> Result<FingerReadings, BackendFault>;
+
+    /// Tags the following bus traffic with the trace id of the command being served.
+    fn set_trace(&mut self, _trace_id: u64) {}
+}

@@ -1,0 +1,181 @@
+//! The gripper driver's configuration, with the SPEC defaults in one place.
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+use crate::{BackendKind, FingerCalibration, Fingers, STEP_COUNTS, STEPS};
+
+/// Configuration of the gripper driver (JSON from `--config`).
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Config {
+    /// Which backend drives the servos (`"sim"`).
+    pub backend: BackendKind,
+    /// Calibration of finger 1 (the nail finger) and finger 2 (S1 Table II).
+    pub fingers: [FingerCalibration; 2],
+    /// Dynamixel ids of finger 1 and finger 2 on the bus.
+    pub servo_ids: [u8; 2],
+    /// Counts per step (S1 Table I: 50).
+    pub step_counts: u16,
+    /// How long to wait for the bus's peer (the simulator) at start, s.
+    pub connect_timeout_s: f64,
+    /// How long to wait for each bus reply, s.
+    pub reply_timeout_s: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            backend: BackendKind::Sim,
+            fingers: [FingerCalibration::FINGER1, FingerCalibration::FINGER2],
+            servo_ids: [1, 2],
+            step_counts: STEP_COUNTS,
+            connect_timeout_s: 10.0,
+            reply_timeout_s: 10.0,
+        }
+    }
+}
+
+/// A configuration that cannot drive the gripper.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ConfigError {
+    /// A finger's open count is not above its closed count (closing decreases the count).
+    #[error("finger {finger}: open ({open}) must be greater than closed ({closed})")]
+    Travel {
+        /// 1-based finger number.
+        finger: usize,
+        /// Its open count.
+        open: u16,
+        /// Its closed count.
+        closed: u16,
+    },
+    /// A finger's travel does not round to 24 steps of `step_counts` (S1: 25 positions).
+    #[error(
+        "finger {finger}: travel of {travel} counts does not round to {STEPS} steps of {step_counts} counts"
+    )]
+    Steps {
+        /// 1-based finger number.
+        finger: usize,
+        /// open − closed.
+        travel: u16,
+        /// The configured step.
+        step_counts: u16,
+    },
+    /// Both fingers on one servo id.
+    #[error("servo ids must differ, both are {0}")]
+    SameServo(u8),
+    /// A timeout that is not a positive finite number of seconds.
+    #[error("{name} must be a positive number of seconds, is {value}")]
+    Timeout {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+fn seconds(name: &'static str, value: f64) -> Result<Duration, ConfigError> {
+    if value.is_finite() && value > 0.0 && value < 1e9 {
+        Ok(Duration::from_secs_f64(value))
+    } else {
+        Err(ConfigError::Timeout { name, value })
+    }
+}
+
+impl Config {
+    /// Checks the configuration once, at load.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        for (k, cal) in self.fingers.iter().enumerate() {
+            if cal.open <= cal.closed {
+                return Err(ConfigError::Travel {
+                    finger: k + 1,
+                    open: cal.open,
+                    closed: cal.closed,
+                });
+            }
+            let travel = cal.open - cal.closed;
+            let step = u32::from(self.step_counts);
+            // Rounded like the step index, so a recalibrated real finger may be a few counts off.
+            if step == 0 || (u32::from(travel) + step / 2) / step != u32::from(STEPS) {
+                return Err(ConfigError::Steps {
+                    finger: k + 1,
+                    travel,
+                    step_counts: self.step_counts,
+                });
+            }
+        }
+        if self.servo_ids[0] == self.servo_ids[1] {
+            return Err(ConfigError::SameServo(self.servo_ids[0]));
+        }
+        self.connect_timeout()?;
+        self.reply_timeout()?;
+        Ok(())
+    }
+
+    /// The calibration and step size as the planner uses them.
+    pub fn fingers(&self) -> Fingers {
+        Fingers {
+            calibration: self.fingers,
+            step_counts: self.step_counts,
+        }
+    }
+
+    /// [`Config::connect_timeout_s`] as a duration.
+    pub fn connect_timeout(&self) -> Result<Duration, ConfigError> {
+        seconds("connect_timeout_s", self.connect_timeout_s)
+    }
+
+    /// [`Config::reply_timeout_s`] as a duration.
+    pub fn reply_timeout(&self) -> Result<Duration, ConfigError> {
+        seconds("reply_timeout_s", self.reply_timeout_s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_table_ii_and_valid() {
+        let c = Config::default();
+        assert_eq!(c.validate(), Ok(()));
+        assert_eq!(c.fingers[0], FingerCalibration::FINGER1);
+        assert_eq!(c.fingers[1].closed, 650);
+        let parsed: Config = serde_json::from_str(r#"{"backend":"sim","servo_ids":[3,4]}"#)
+            .expect("valid config parses");
+        assert_eq!(parsed.servo_ids, [3, 4]);
+        assert_eq!(parsed.fingers, c.fingers);
+    }
+
+    #[test]
+    fn rejects_unknown_fields_and_bad_values() {
+        assert!(serde_json::from_str::<Config>(r#"{"bakend":"sim"}"#).is_err());
+        assert!(serde_json::from_str::<Config>(r#"{"backend":"dynamixel"}"#).is_err());
+        let mut c = Config::default();
+        c.fingers[1].closed = 700;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Steps { finger: 2, .. })
+        ));
+        c.fingers[1].closed = 660;
+        assert_eq!(c.validate(), Ok(()));
+        c.step_counts = 0;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Steps { finger: 1, .. })
+        ));
+        c = Config::default();
+        c.fingers[0].open = 800;
+        assert!(matches!(
+            c.validate(),
+            Err(ConfigError::Travel { finger: 1, .. })
+        ));
+        c = Config::default();
+        c.servo_ids = [5, 5];
+        assert_eq!(c.validate(), Err(ConfigError::SameServo(5)));
+        c = Config::default();
+        c.reply_timeout_s = f64::NAN;
+        assert!(matches!(c.validate(), Err(ConfigError::Timeout { .. })));
+    }
+}

@@ -1,0 +1,108 @@
+//! The actor shell: the world behind iceoryx2 services and the smart camera's UDP socket.
+
+use std::sync::{Arc, Mutex, MutexGuard};
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use temper_protocol::arm::{SimArmCommandTopic, SimArmStateTopic};
+use temper_protocol::control::ActorKind;
+use temper_protocol::scene::{SceneReady, SceneReadyTopic, SceneResetTopic};
+use temper_protocol::servo::{GripperBusStateTopic, GripperBusWriteTopic};
+use temper_runtime::channel::{Receiver, Role, Sender};
+use temper_runtime::{Actor, ActorArgs, Flow};
+
+use crate::bus::{serve_arm, serve_gripper_bus};
+use crate::world::Motion;
+use crate::{Config, SmartCamera, World};
+
+/// Runs the simulator of one rig: serves scene resets, the gripper's servo bus and the arm's
+/// sim link over iceoryx2, and the smart camera over UDP, until shutdown.
+pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
+    let cfg: Config = args.parse_config()?;
+    cfg.validate()?;
+    let actor = Actor::start(ActorKind::Simulator, args)?;
+    let _span = tracing::info_span!("simulator", rig = actor.rig()).entered();
+    let world = Arc::new(Mutex::new(World::new(&cfg)));
+    let camera = SmartCamera::spawn(&cfg.smart_camera, Arc::clone(&world))?;
+    tracing::info!(
+        addr = %camera.local_addr(),
+        mode = ?cfg.smart_camera.mode,
+        "smart camera bound"
+    );
+
+    let scene_rx = Receiver::<SceneResetTopic>::open(&actor, Role::Serve)?;
+    let scene_tx = Sender::<SceneReadyTopic>::open(&actor, Role::Serve)?;
+    // The bus's write side first: a driver that sees the state service can already be heard.
+    let bus_rx = Receiver::<GripperBusWriteTopic>::open(&actor, Role::Serve)?;
+    let bus_tx = Sender::<GripperBusStateTopic>::open(&actor, Role::Serve)?;
+    let arm_rx = Receiver::<SimArmCommandTopic>::open(&actor, Role::Serve)?;
+    let arm_tx = Sender::<SimArmStateTopic>::open(&actor, Role::Serve)?;
+    let servo_ids = cfg.gripper.servo_ids;
+
+    let result = actor.serve(&[&scene_rx, &bus_rx, &arm_rx], || {
+        while let Some(req) = scene_rx.try_recv()? {
+            let _s = tracing::debug_span!("scene", trace = req.header.trace_id).entered();
+            let mut w = lock(&world)?;
+            w.reset(req.episode_seed);
+            tracing::debug!(seed = req.episode_seed, coin = ?w.coin(), "scene reset");
+            let ready = SceneReady {
+                header: req.header.reply(),
+                sim_time_ns: w.sim_time_ns(),
+            };
+            drop(w);
+            scene_tx.send(ready)?;
+        }
+        while let Some(req) = bus_rx.try_recv()? {
+            let _s = tracing::debug_span!("gripper_bus", trace = req.header.trace_id).entered();
+            let (state, motion) = serve_gripper_bus(&mut *lock(&world)?, servo_ids, &req);
+            report(&motion);
+            pace(&actor, cfg.realtime, motion.duration);
+            bus_tx.send(state)?;
+        }
+        while let Some(req) = arm_rx.try_recv()? {
+            let _s = tracing::debug_span!("arm", trace = req.header.trace_id).entered();
+            let (state, motion) = serve_arm(&mut *lock(&world)?, &req);
+            report(&motion);
+            pace(&actor, cfg.realtime, motion.duration);
+            arm_tx.send(state)?;
+        }
+        Ok::<_, anyhow::Error>(Flow::Continue)
+    });
+    camera.stop();
+    result
+}
+
+fn lock(world: &Mutex<World>) -> anyhow::Result<MutexGuard<'_, World>> {
+    world
+        .lock()
+        .map_err(|_| anyhow::anyhow!("the smart camera thread panicked holding the world"))
+        .context("simulator world")
+}
+
+fn report(motion: &Motion) {
+    if let Some(e) = motion.extraction {
+        tracing::debug!(
+            picked = e.picked,
+            asynchrony = e.asynchrony,
+            p = e.probability,
+            "extraction attempt"
+        );
+    }
+}
+
+/// With `realtime`, waits out the simulated duration, in slices that keep the heartbeat going
+/// and give way to shutdown.
+fn pace(actor: &Actor, realtime: bool, duration: Duration) {
+    if !realtime {
+        return;
+    }
+    let end = Instant::now() + duration;
+    loop {
+        let left = end.saturating_duration_since(Instant::now());
+        if left.is_zero() || actor.shutdown_requested() {
+            return;
+        }
+        std::thread::sleep(left.min(Duration::from_millis(100)));
+        actor.heartbeat();
+    }
+}
