@@ -193,7 +193,7 @@ fn a_garbage_flood_on_the_camera_port_is_counted_and_the_run_completes() {
             let _ = flooder.send_to(g, ("127.0.0.1", port));
             sent += 1;
         }
-        if sent % 500 == 0 {
+        if sent.is_multiple_of(500) {
             std::thread::sleep(Duration::from_millis(1));
         }
     }

@@ -202,12 +202,24 @@ fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans
     let dir = scratch("coin-kill9");
     let exp = coin_experiment(&dir, "coin-kill", 500, "[1.0]", "");
     let mut cmd = temper();
-    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out")).stdout(std::process::Stdio::null());
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::null());
     let mut orch = Guard::spawn(cmd);
     let domain = orchestrator_domain(orch.pid());
     let start = Instant::now();
-    while processes_with_arg(&domain).iter().filter(|(_, a)| a.iter().any(|x| x == "learner")).count() == 0 {
-        assert!(start.elapsed() < Duration::from_secs(60), "learner never started");
+    while processes_with_arg(&domain)
+        .iter()
+        .filter(|(_, a)| a.iter().any(|x| x == "learner"))
+        .count()
+        == 0
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "learner never started"
+        );
         std::thread::sleep(Duration::from_millis(10));
     }
     orch.signal(libc::SIGKILL);
@@ -215,7 +227,11 @@ fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans
     // The children get SIGTERM from the kernel (parent-death signal) and stop by themselves.
     let start = Instant::now();
     while !processes_with_arg(&domain).is_empty() {
-        assert!(start.elapsed() < Duration::from_secs(30), "orphans: {:?}", processes_with_arg(&domain));
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "orphans: {:?}",
+            processes_with_arg(&domain)
+        );
         std::thread::sleep(Duration::from_millis(20));
     }
     // The orchestrator's own node died with it; the next start (here `temper cleanup`, which

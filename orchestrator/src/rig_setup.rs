@@ -25,8 +25,10 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
         (None, SmartCameraMode::OnRequest) => "127.0.0.1:0".parse()?,
     };
 
-    let mut sim = temper_simulator::Config::default();
-    sim.realtime = rig.realtime;
+    let mut sim = temper_simulator::Config {
+        realtime: rig.realtime,
+        ..Default::default()
+    };
     sim.smart_camera.bind = smart_camera.to_string();
     sim.smart_camera.cycle_s = rig.smart_camera_cycle_s;
     match rig.smart_camera_mode {
@@ -38,14 +40,16 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
             sim.smart_camera.send_to = Some(camera_bind.to_string());
         }
     }
-
-    let mut gripper = temper_gripper_driver::Config::default();
-    gripper.connect_timeout_s = t.connect_s;
-    gripper.reply_timeout_s = t.reply_s;
-
-    let mut arm = temper_arm_driver::Config::default();
-    arm.connect_timeout_s = t.connect_s;
-    arm.reply_timeout_s = t.reply_s;
+    let gripper = temper_gripper_driver::Config {
+        connect_timeout_s: t.connect_s,
+        reply_timeout_s: t.reply_s,
+        ..Default::default()
+    };
+    let arm = temper_arm_driver::Config {
+        connect_timeout_s: t.connect_s,
+        reply_timeout_s: t.reply_s,
+        ..Default::default()
+    };
 
     let mut camera = temper_camera::Config::default();
     camera.udp.bind = camera_bind.to_string();

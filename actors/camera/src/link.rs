@@ -125,14 +125,7 @@ impl SmartCameraLink {
         // Taken before the trigger goes out, so even an instant answer counts.
         let after = self.shared.board.seq();
         let timeout = self.answer_timeout;
-        if let Mode::OnRequest { trigger } = self.mode {
-            self.socket
-                .send_to(TRIGGER, trigger)
-                .map_err(|e| NoAnswer::TriggerFailed {
-                    trigger,
-                    detail: e.to_string(),
-                })?;
-        }
+        self.send_trigger()?;
         let deadline = Instant::now() + timeout;
         loop {
             let left = deadline.saturating_duration_since(Instant::now());
@@ -151,7 +144,23 @@ impl SmartCameraLink {
             if !keep_alive() {
                 return Err(NoAnswer::Shutdown);
             }
+            // UDP may lose the trigger or the answer (a flood that fills the socket buffer
+            // does): ask again every slice until the deadline.
+            self.send_trigger()?;
         }
+    }
+
+    /// Sends the trigger in on-request mode; nothing in passive mode.
+    fn send_trigger(&self) -> Result<(), NoAnswer> {
+        if let Mode::OnRequest { trigger } = self.mode {
+            self.socket
+                .send_to(TRIGGER, trigger)
+                .map_err(|e| NoAnswer::TriggerFailed {
+                    trigger,
+                    detail: e.to_string(),
+                })?;
+        }
+        Ok(())
     }
 }
 

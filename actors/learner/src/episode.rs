@@ -7,7 +7,7 @@ use temper_protocol::arm::ArmMotion;
 use temper_protocol::control::{CoinEnding, EpisodeRecord, Phase};
 
 use crate::config::{CoinLearnerConfig, ConfigError};
-use crate::policy::{eps_greedy, effective_actions, greedy_among};
+use crate::policy::{effective_actions, eps_greedy, greedy_among};
 use crate::qtable::{Next, QTable};
 use crate::reward::{step_reward, terminal};
 use crate::rig::{CoinRig, RigError};
@@ -281,14 +281,29 @@ mod tests {
         assert_eq!(*l.q(), before, "the greedy phase must not update Q");
         assert_eq!(rec.phase, Phase::Greedy);
         assert_eq!(rec.seed, l.config().episode_seed(Phase::Greedy, 2));
-        let steps: Vec<&Call> = rig.calls.iter().filter(|c| matches!(c, Call::Step(_))).collect();
+        let steps: Vec<&Call> = rig
+            .calls
+            .iter()
+            .filter(|c| matches!(c, Call::Step(_)))
+            .collect();
         // Finger 1 first (Q prefers it) for 24 actions; once it is closed, action 0 would only
         // push it past its limit, so the policy closes finger 2 with actions 1 or 2.
-        assert!(steps[..24].iter().all(|c| **c == Call::Step(FingerAction::CloseFinger1)));
-        assert!(steps[24..].iter().all(|c| **c != Call::Step(FingerAction::CloseFinger1)));
+        assert!(
+            steps[..24]
+                .iter()
+                .all(|c| **c == Call::Step(FingerAction::CloseFinger1))
+        );
+        assert!(
+            steps[24..]
+                .iter()
+                .all(|c| **c != Call::Step(FingerAction::CloseFinger1))
+        );
         assert_eq!(rec.actions, 48);
         assert_eq!(rec.ending, CoinEnding::ClosedCoinGone);
-        let both = steps[24..].iter().filter(|c| ***c == Call::Step(FingerAction::CloseBoth)).count() as u32;
+        let both = steps[24..]
+            .iter()
+            .filter(|c| ***c == Call::Step(FingerAction::CloseBoth))
+            .count() as u32;
         assert_eq!(rec.clamped, both);
         let expected = -48.0 - 10.0 * f64::from(both) + 20.0;
         assert!((rec.episode_return - expected).abs() < 1e-12, "{rec:?}");

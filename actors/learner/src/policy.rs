@@ -31,9 +31,22 @@ pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> FingerAction {
 
 /// An action of highest Q among the `allowed` ones, ties broken uniformly at random; with
 /// nothing allowed, among all.
-pub fn greedy_among(row: &QRow, allowed: [bool; ACTION_COUNT], rng: &mut ChaCha8Rng) -> FingerAction {
-    let allowed = if allowed.contains(&true) { allowed } else { [true; ACTION_COUNT] };
-    let best = row.iter().zip(allowed).filter(|(_, ok)| *ok).map(|(q, _)| *q).fold(f64::NEG_INFINITY, f64::max);
+pub fn greedy_among(
+    row: &QRow,
+    allowed: [bool; ACTION_COUNT],
+    rng: &mut ChaCha8Rng,
+) -> FingerAction {
+    let allowed = if allowed.contains(&true) {
+        allowed
+    } else {
+        [true; ACTION_COUNT]
+    };
+    let best = row
+        .iter()
+        .zip(allowed)
+        .filter(|(_, ok)| *ok)
+        .map(|(q, _)| *q)
+        .fold(f64::NEG_INFINITY, f64::max);
     let mut ties = [FingerAction::CloseFinger1; ACTION_COUNT];
     let mut n = 0;
     for ((a, &q), ok) in FingerAction::ALL.into_iter().zip(row).zip(allowed) {
@@ -139,7 +152,13 @@ mod tests {
         assert_eq!(effective_actions([true, true]), [false, false, false]);
         let mut rng = ChaCha8Rng::seed_from_u64(1);
         let row = [5.0, 1.0, 2.0];
-        assert_eq!(greedy_among(&row, [false, true, true], &mut rng), FingerAction::CloseBoth);
-        assert_eq!(greedy_among(&row, [false, false, false], &mut rng), FingerAction::CloseFinger1);
+        assert_eq!(
+            greedy_among(&row, [false, true, true], &mut rng),
+            FingerAction::CloseBoth
+        );
+        assert_eq!(
+            greedy_among(&row, [false, false, false], &mut rng),
+            FingerAction::CloseFinger1
+        );
     }
 }

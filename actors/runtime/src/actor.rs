@@ -4,6 +4,7 @@ use std::cell::{Cell, OnceCell};
 use std::time::{Duration, Instant};
 
 use iceoryx2::config::Config;
+use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 use serde::de::DeserializeOwned;
 use temper_protocol::PROTOCOL_VERSION;
@@ -198,15 +199,18 @@ impl Actor {
             .attach_interval(Duration::from_millis(100))
             .map_err(|e| RuntimeError::ipc("tick", e))?;
         loop {
-            // An interrupted wait (a signal) returns early; the flag below decides.
-            let _ = waitset.wait_and_process_once_with_timeout(
-                |_| CallbackProgression::Continue,
-                Duration::from_millis(100),
-            );
+            // An interrupted wait (a signal) returns early with Ok; the flag below decides.
+            waitset
+                .wait_and_process_once_with_timeout(
+                    |_| CallbackProgression::Continue,
+                    Duration::from_millis(100),
+                )
+                .map_err(|e| RuntimeError::ipc("waiting", e))?;
             for s in sources {
-                s.listener()
-                    .try_wait(|_| {})
-                    .map_err(|e| RuntimeError::ipc("draining listener", e))?;
+                match s.listener().try_wait(|_| {}) {
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                    Err(e) => return Err(RuntimeError::ipc("draining listener", e).into()),
+                }
             }
             self.heartbeat();
             if self.shutdown_requested() {

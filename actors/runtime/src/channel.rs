@@ -7,7 +7,7 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -339,9 +339,11 @@ impl<T: Topic> Receiver<T> {
             }
             // Bounded blocking slices, so shutdown and heartbeats are never starved.
             let slice = (timeout - elapsed).min(Duration::from_millis(100));
-            self.listener
-                .timed_wait(|_| {}, slice)
-                .map_err(|e| RuntimeError::ipc(format!("wait on `{}`", self.name), e))?;
+            match self.listener.timed_wait(|_| {}, slice) {
+                // A signal woke us: the loop checks the shutdown flag next.
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => return Err(RuntimeError::ipc(format!("wait on `{}`", self.name), e)),
+            }
             actor.heartbeat();
         }
     }

@@ -105,7 +105,10 @@ impl Domain {
         // folders that hold only this domain's files.
         let mut removed = 0;
         for dir in [SHM_DIR, SERVICE_DIR] {
-            for file in list_dir(Path::new(dir)).into_iter().filter(|f| f.starts_with(&self.prefix)) {
+            for file in list_dir(Path::new(dir))
+                .into_iter()
+                .filter(|f| f.starts_with(&self.prefix))
+            {
                 removed += usize::from(std::fs::remove_file(Path::new(dir).join(&file)).is_ok());
             }
         }
@@ -123,7 +126,9 @@ impl Domain {
     /// Every temper domain that has files in /dev/shm or node records under iceoryx2's root.
     pub fn all_on_host() -> Vec<Domain> {
         let node_dir = Path::new(NODE_DIR);
-        let node_files = list_dir(node_dir).into_iter().flat_map(|node| list_dir(&node_dir.join(node)));
+        let node_files = list_dir(node_dir)
+            .into_iter()
+            .flat_map(|node| list_dir(&node_dir.join(node)));
         let mut prefixes: Vec<String> = list_dir(Path::new(SHM_DIR))
             .into_iter()
             .chain(node_files)

@@ -1,9 +1,11 @@
 //! Clean shutdown: SIGINT/SIGTERM set a flag that every wait of the runtime checks.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, OnceLock};
 
 use crate::RuntimeError;
+
+static PROCESS_FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
 /// Set once SIGINT or SIGTERM arrived.
 #[derive(Debug, Clone)]
@@ -12,7 +14,11 @@ pub struct Shutdown(Arc<AtomicBool>);
 impl Shutdown {
     /// Installs the SIGINT and SIGTERM handlers and asks the kernel to send SIGTERM when the
     /// parent process dies, so an actor never outlives its orchestrator.
+    /// Installing twice returns the same process-wide flag.
     pub fn install() -> Result<Self, RuntimeError> {
+        if let Some(flag) = PROCESS_FLAG.get() {
+            return Ok(Self(Arc::clone(flag)));
+        }
         let flag = Arc::new(AtomicBool::new(false));
         for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
             signal_hook::flag::register(sig, Arc::clone(&flag))
@@ -20,7 +26,16 @@ impl Shutdown {
         }
         // SAFETY: prctl(PR_SET_PDEATHSIG) takes plain integers and has no memory effects.
         unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) };
-        Ok(Self(flag))
+        Ok(Self(Arc::clone(PROCESS_FLAG.get_or_init(|| flag))))
+    }
+
+    /// True when this process installed the handlers and a termination signal arrived. An
+    /// actor that fails while this holds was stopped, not broken (a signal can interrupt its
+    /// start-up anywhere).
+    pub fn signalled() -> bool {
+        PROCESS_FLAG
+            .get()
+            .is_some_and(|f| f.load(Ordering::Relaxed))
     }
 
     /// A flag that no signal sets (for tests and embedded use).
