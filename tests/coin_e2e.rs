@@ -86,6 +86,34 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
         "summary.csv differs between two runs of one experiment"
     );
     assert_eq!(String::from_utf8_lossy(&summaries[0]).lines().count(), 3);
+
+    // The same learners on a pool of two rigs: scheduled differently, the same results.
+    let two = coin_experiment(
+        &dir,
+        "coin-e2e",
+        30,
+        "[1.0, 0.3]",
+        "\n[[rigs]]\nid = \"rig1\"\nkind = \"sim\"\n",
+    );
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&two)
+        .arg("--out")
+        .arg(dir.join("two-rigs"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    check_journal(&dir.join("two-rigs"), 2, 30);
+    let rigs: BTreeSet<String> = journal(&dir.join("two-rigs"))
+        .iter()
+        .filter(|e| e["event"] == "run-started")
+        .map(|e| e["rig"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(rigs.len(), 2, "both rigs must be used: {rigs:?}");
+    assert_eq!(
+        std::fs::read(dir.join("two-rigs/summary.csv")).unwrap(),
+        summaries[0],
+        "results depend on the rig count"
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -250,5 +278,30 @@ fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans
         })
         .unwrap_or(0);
     assert_eq!(nodes_left, 0, "node records of the crashed run are left");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_smart_camera_pushing_every_cycle_works_like_one_answering_on_request() {
+    let dir = scratch("coin-cycle");
+    let cycle = coin_experiment(
+        &dir,
+        "coin-cycle",
+        4,
+        "[0.3]",
+        "smart_camera_mode = \"cycle\"\nsmart_camera_cycle_s = 0.02\n",
+    );
+    let on_request = coin_experiment(&dir, "coin-request", 4, "[0.3]", "");
+    for (exp, out) in [(&cycle, "cycle"), (&on_request, "request")] {
+        let mut cmd = temper();
+        cmd.arg("run").arg(exp).arg("--out").arg(dir.join(out));
+        let (status, stdout, stderr) = run(cmd, LIMIT);
+        assert!(status.success(), "{stdout}\n{stderr}");
+        check_journal(&dir.join(out), 1, 4);
+    }
+    assert_eq!(
+        std::fs::read(dir.join("cycle/summary.csv")).unwrap(),
+        std::fs::read(dir.join("request/summary.csv")).unwrap()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

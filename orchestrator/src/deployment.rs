@@ -184,7 +184,12 @@ async fn supervise(
             queue.pop_front();
             free.pop_front();
             let spec = &runs[run].spec;
-            let config = rig_setup::learner_config(spec, settings, &exp.timeouts)?;
+            let config = rig_setup::learner_config(
+                spec,
+                settings,
+                &exp.timeouts,
+                rig_setup::camera_wait_s(&exp.rigs),
+            )?;
             procs.spawn(
                 ActorKind::Learner,
                 &rig,

@@ -6,6 +6,8 @@
 //! `journal.jsonl`, and turns the journal into `summary.csv`, SVG figures and `report.md`.
 //! The control loop itself runs between each learner and its rig, without the orchestrator.
 
+#![warn(missing_docs)]
+
 pub mod cli;
 pub mod control_plane;
 pub mod deployment;

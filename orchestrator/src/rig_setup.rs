@@ -57,11 +57,11 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
         SmartCameraMode::OnRequest => Some(smart_camera.to_string()),
         SmartCameraMode::Cycle => None,
     };
-    // A reading may take up to one cycle to arrive, plus margin.
+    // A fresh reading from a pushing camera takes up to two cycles, plus margin.
     camera.udp.answer_timeout_s = camera
         .udp
         .answer_timeout_s
-        .max(rig.smart_camera_cycle_s * 1.5);
+        .max(rig.smart_camera_cycle_s * 2.5);
 
     Ok(vec![
         (ActorKind::Simulator, serde_json::to_string(&sim)?),
@@ -71,8 +71,20 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
     ])
 }
 
-/// The learner's JSON configuration for one run.
-pub fn learner_config(spec: &RunSpec, c: &CoinSettings, t: &Timeouts) -> anyhow::Result<String> {
+/// The longest a camera of the pool may take to answer, s (see `rig_actor_configs`).
+pub fn camera_wait_s(rigs: &[RigSpec]) -> f64 {
+    rigs.iter()
+        .map(|r| r.smart_camera_cycle_s * 2.5)
+        .fold(3.0, f64::max)
+}
+
+/// The learner's JSON configuration for one run; its replies may take `camera_wait_s`.
+pub fn learner_config(
+    spec: &RunSpec,
+    c: &CoinSettings,
+    t: &Timeouts,
+    camera_wait_s: f64,
+) -> anyhow::Result<String> {
     let cfg = temper_learner::CoinLearnerConfig {
         run_id: spec.run_id.clone(),
         run_seed: spec.run_seed,
@@ -83,7 +95,7 @@ pub fn learner_config(spec: &RunSpec, c: &CoinSettings, t: &Timeouts) -> anyhow:
         epsilon: spec.epsilon,
         greedy_episodes: c.greedy_episodes,
         connect_timeout_s: t.connect_s,
-        reply_timeout_s: t.reply_s.max(3.0),
+        reply_timeout_s: t.reply_s.max(camera_wait_s + 1.0),
         spin_us: c.spin_us,
     };
     Ok(serde_json::to_string(&cfg)?)

@@ -8,6 +8,8 @@
 //! Every service name carries [`PROTOCOL_VERSION`] (see [`topic`]), so two builds of different
 //! versions never exchange bytes: they refuse each other with an error naming both versions.
 
+#![warn(missing_docs)]
+
 pub mod arm;
 pub mod camera;
 pub mod codec;

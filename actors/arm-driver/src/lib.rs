@@ -6,6 +6,8 @@
 //! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`] — is tested without
 //! IPC; [`run`] wires it to iceoryx2.
 
+#![warn(missing_docs)]
+
 pub mod actor;
 pub mod backend;
 pub mod config;

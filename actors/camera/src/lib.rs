@@ -41,6 +41,8 @@
 //! `bind` port 0 picks a free port (logged at info on start); a passive camera needs a fixed
 //! port, since the smart camera must know where to push.
 
+#![warn(missing_docs)]
+
 pub mod actor;
 pub mod board;
 pub mod config;

@@ -119,11 +119,13 @@ impl SmartCameraLink {
     }
 
     /// One reading: on request, sends the trigger and waits for a valid reading that arrived
-    /// after it; passive, waits for the next valid reading. Waits at most the answer timeout,
+    /// after it; passive, waits for the second valid reading (a fresh one). Waits at most the answer timeout,
     /// in slices; `keep_alive` runs between slices and returns `false` to give up (shutdown).
     pub fn read(&self, mut keep_alive: impl FnMut() -> bool) -> Result<Reading, NoAnswer> {
-        // Taken before the trigger goes out, so even an instant answer counts.
-        let after = self.shared.board.seq();
+        // Taken before the trigger goes out, so even an instant answer counts. A pushing
+        // camera's first datagram after the request may show the scene from just before it
+        // (taken, then in flight): the second one was surely taken after the request.
+        let after = self.shared.board.seq() + u64::from(self.mode == Mode::Passive);
         let timeout = self.answer_timeout;
         self.send_trigger()?;
         let deadline = Instant::now() + timeout;

@@ -10,6 +10,8 @@
 //! - [`SimBackend`]: the simulator's servo bus over iceoryx2 (a Dynamixel backend comes later).
 //! - [`run`]: the actor serving `gripper/command` → `gripper/status`.
 
+#![warn(missing_docs)]
+
 mod backend;
 mod calibration;
 mod command;

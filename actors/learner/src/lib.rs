@@ -5,6 +5,8 @@
 //! [`rig::CoinRig`]. [`run()`] wires it to a rig's actor processes ([`process_rig`]) and reports
 //! every episode to the orchestrator.
 
+#![warn(missing_docs)]
+
 pub mod actor;
 pub mod config;
 pub mod episode;

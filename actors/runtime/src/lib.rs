@@ -10,6 +10,8 @@
 //!
 //! [`Topic`]: temper_protocol::Topic
 
+#![warn(missing_docs)]
+
 pub mod actor;
 pub mod channel;
 pub mod clock;

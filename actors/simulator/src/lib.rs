@@ -39,6 +39,8 @@
 //! - **Time.** The simulated clock only advances; with `realtime` the simulator also sleeps
 //!   for each simulated duration.
 
+#![warn(missing_docs)]
+
 mod bus;
 mod coin;
 mod config;
