@@ -177,6 +177,8 @@ async fn supervise(
     let total = runs.len();
     let mut finished = 0usize;
     let mut exit_grace: Option<(usize, tokio::time::Instant)> = None;
+    let activity = Duration::from_secs_f64(exp.timeouts.activity_s);
+    let mut activity_check = tokio::time::interval(Duration::from_secs(1));
     loop {
         // First-come scheduling: the next queued run takes the next free rig.
         while let (Some(&run), Some(rig)) = (queue.front(), free.front()) {
@@ -230,7 +232,7 @@ async fn supervise(
                         let why = format!("{} exited with {}", p.describe(), describe_status(&status));
                         journal.append(&Event::ActorFailed {
                             kind: p.kind.name().into(),
-                            rig: match &p.purpose { Purpose::Rig(r) => r.clone(), Purpose::Learner { run, .. } => runs[*run].spec.run_id.clone() },
+                            rig: p.scope().into(),
                             pid: p.pid,
                             status: describe_status(&status),
                         })?;
@@ -263,9 +265,21 @@ async fn supervise(
                         procs.signal_learner(state.spec.index, libc::SIGTERM);
                     }
                 }
-                Inbound::Heartbeat(hb) => tracing::trace!("heartbeat {} {} #{}", hb.kind, hb.rig, hb.seq),
+                Inbound::Heartbeat(hb) => procs.heartbeat(hb.pid),
                 Inbound::Malformed(why) => tracing::warn!("malformed control message: {why}"),
             },
+            _ = activity_check.tick() => {
+                if let Some(p) = procs.silent_for(activity) {
+                    let why = format!("{} sent no heartbeat for {activity:?}: it hangs", p.describe());
+                    journal.append(&Event::ActorFailed {
+                        kind: p.kind.name().into(),
+                        rig: p.scope().into(),
+                        pid: p.pid,
+                        status: "no heartbeat".into(),
+                    })?;
+                    return Ok(Outcome::Failed(why));
+                }
+            }
             _ = sleep_until(grace_deadline) => {
                 if let Some((run, _)) = exit_grace.take() && !runs[run].finished_report {
                     return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", runs[run].spec.run_id)));

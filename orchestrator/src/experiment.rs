@@ -138,6 +138,8 @@ pub struct Timeouts {
     pub reply_s: f64,
     /// How long a stopping process may take before it is killed.
     pub stop_s: f64,
+    /// How long a process may go without a heartbeat before it counts as hung.
+    pub activity_s: f64,
 }
 
 impl Default for Timeouts {
@@ -146,6 +148,7 @@ impl Default for Timeouts {
             connect_s: 20.0,
             reply_s: 10.0,
             stop_s: 5.0,
+            activity_s: 30.0,
         }
     }
 }
@@ -297,6 +300,7 @@ impl Experiment {
             ("connect_s", t.connect_s),
             ("reply_s", t.reply_s),
             ("stop_s", t.stop_s),
+            ("activity_s", t.activity_s),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!(

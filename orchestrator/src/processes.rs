@@ -1,7 +1,7 @@
 //! Starting actor processes (`temper actor <kind> …` of this very binary) and stopping them.
 
 use std::process::{ExitStatus, Stdio};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use temper_protocol::control::ActorKind;
 use tokio::sync::mpsc::UnboundedSender;
@@ -33,9 +33,18 @@ pub struct Proc {
     pub pid: u32,
     /// Set once the process has exited.
     pub exited: Option<ExitStatus>,
+    /// When it was started or last sent a heartbeat.
+    pub last_heard: Instant,
 }
 
 impl Proc {
+    /// Its rig, or for a learner the rig it drives.
+    pub fn scope(&self) -> &str {
+        match &self.purpose {
+            Purpose::Rig(rig) | Purpose::Learner { rig, .. } => rig,
+        }
+    }
+
     /// "camera on rig0 (pid 123)".
     pub fn describe(&self) -> String {
         match &self.purpose {
@@ -105,6 +114,7 @@ impl Processes {
             purpose,
             pid,
             exited: None,
+            last_heard: Instant::now(),
         });
         Ok(&self.procs[id])
     }
@@ -118,6 +128,22 @@ impl Processes {
     /// Processes still running.
     pub fn running(&self) -> impl Iterator<Item = &Proc> {
         self.procs.iter().filter(|p| p.exited.is_none())
+    }
+
+    /// Notes a heartbeat of process `pid`.
+    pub fn heartbeat(&mut self, pid: u32) {
+        if let Some(p) = self
+            .procs
+            .iter_mut()
+            .find(|p| p.pid == pid && p.exited.is_none())
+        {
+            p.last_heard = Instant::now();
+        }
+    }
+
+    /// A running process that has not been heard of for longer than `limit`.
+    pub fn silent_for(&self, limit: Duration) -> Option<&Proc> {
+        self.running().find(|p| p.last_heard.elapsed() > limit)
     }
 
     /// Sends `signal` to the running learner of run `run`.
