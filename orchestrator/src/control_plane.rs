@@ -5,7 +5,8 @@
 use std::thread::JoinHandle;
 
 use temper_protocol::control::{ActorKind, Heartbeat, HeartbeatTopic, Report, ReportTopic};
-use temper_runtime::channel::{ControlReceiver, Role};
+use temper_runtime::ControlReceiver;
+use temper_runtime::channel::Role;
 use temper_runtime::shutdown::Shutdown;
 use temper_runtime::{Actor, ActorArgs, Flow, RuntimeError};
 use tokio::sync::mpsc::UnboundedSender;

@@ -5,7 +5,8 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, anyhow, bail};
 use temper_protocol::control::{ActorKind, Phase, Report, ReportTopic};
-use temper_runtime::channel::{ControlSender, Role};
+use temper_runtime::ControlSender;
+use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ActorArgs, RuntimeError};
 
 use crate::config::CoinLearnerConfig;

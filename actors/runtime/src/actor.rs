@@ -10,7 +10,8 @@ use serde::de::DeserializeOwned;
 use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::control::{ActorKind, Heartbeat, HeartbeatTopic};
 
-use crate::channel::{ControlSender, Role, Wakeable};
+use crate::channel::{Role, Wakeable};
+use crate::control_channel::ControlSender;
 use crate::shutdown::Shutdown;
 use crate::{Domain, RuntimeError, logging};
 

@@ -16,7 +16,7 @@ use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use temper_protocol::header::Message;
 use temper_protocol::topic::{DEPLOYMENT_SCOPE, parse_service_name, service_name};
-use temper_protocol::{ControlTopic, Qos, Scope, Topic, codec};
+use temper_protocol::{Qos, Scope, Topic};
 
 use crate::{Actor, RuntimeError, now_ns};
 
@@ -36,7 +36,7 @@ pub enum Role {
     Connect(Duration),
 }
 
-type Ipc = ipc::Service;
+pub(crate) type Ipc = ipc::Service;
 
 pub(crate) fn full_name(actor: &Actor, scope: Scope, path: &str) -> String {
     let scope_id = match scope {
@@ -139,7 +139,7 @@ fn open_pubsub<P: core::fmt::Debug + ZeroCopySend>(
     .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
 }
 
-fn open_bytes(
+pub(crate) fn open_bytes(
     actor: &Actor,
     name: &str,
     qos: Qos,
@@ -157,7 +157,7 @@ fn open_bytes(
     .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
 }
 
-fn open_event(
+pub(crate) fn open_event(
     actor: &Actor,
     name: &str,
     qos: Qos,
@@ -355,116 +355,6 @@ impl<T: Topic> Receiver<T> {
 }
 
 impl<T: Topic> Wakeable for Receiver<T> {
-    fn listener(&self) -> &Listener<Ipc> {
-        &self.listener
-    }
-}
-
-/// The sending end of a control-plane topic (serde messages through the codec).
-pub struct ControlSender<T: ControlTopic> {
-    name: String,
-    publisher: Publisher<Ipc, [u8], ()>,
-    notifier: Notifier<Ipc>,
-    _topic: core::marker::PhantomData<T>,
-}
-
-impl<T: ControlTopic> ControlSender<T> {
-    /// Opens the sender of control topic `T`.
-    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
-        let name = full_name(actor, Scope::Deployment, T::PATH);
-        let service = open_bytes(actor, &name, T::QOS, role)?;
-        let publisher = service
-            .publisher_builder()
-            .initial_max_slice_len(T::MAX_LEN)
-            .allocation_strategy(AllocationStrategy::Static)
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
-        let notifier = open_event(actor, &name, T::QOS)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
-        Ok(Self {
-            name,
-            publisher,
-            notifier,
-            _topic: core::marker::PhantomData,
-        })
-    }
-
-    /// Encodes and sends `msg`; returns the number of receivers that got it.
-    pub fn send(&self, msg: &T::Message) -> Result<usize, RuntimeError> {
-        let bytes = codec::encode(msg)?;
-        if bytes.len() > T::MAX_LEN {
-            return Err(RuntimeError::TooLarge {
-                service: self.name.clone(),
-                len: bytes.len(),
-                max: T::MAX_LEN,
-            });
-        }
-        let sample = self
-            .publisher
-            .loan_slice_uninit(bytes.len())
-            .map_err(|e| RuntimeError::ipc(format!("loan on `{}`", self.name), e))?;
-        let delivered = sample
-            .write_from_slice(&bytes)
-            .send()
-            .map_err(|e| RuntimeError::ipc(format!("send on `{}`", self.name), e))?;
-        self.notifier
-            .notify()
-            .map_err(|e| RuntimeError::ipc(format!("notify on `{}`", self.name), e))?;
-        Ok(delivered)
-    }
-}
-
-/// The receiving end of a control-plane topic.
-pub struct ControlReceiver<T: ControlTopic> {
-    name: String,
-    _service: PortFactory<Ipc, [u8], ()>,
-    subscriber: Subscriber<Ipc, [u8], ()>,
-    listener: Listener<Ipc>,
-    _topic: core::marker::PhantomData<T>,
-}
-
-impl<T: ControlTopic> ControlReceiver<T> {
-    /// Opens the receiver of control topic `T`.
-    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
-        let name = full_name(actor, Scope::Deployment, T::PATH);
-        let service = open_bytes(actor, &name, T::QOS, role)?;
-        let subscriber = service
-            .subscriber_builder()
-            .buffer_size(T::QOS.buffer)
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
-        let listener = open_event(actor, &name, T::QOS)?
-            .listener_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
-        Ok(Self {
-            name,
-            _service: service,
-            subscriber,
-            listener,
-            _topic: core::marker::PhantomData,
-        })
-    }
-
-    /// The next message, if one is queued. A message that does not decode is returned as an
-    /// error (it names the problem) and consumed, so one bad peer cannot wedge the queue.
-    pub fn try_recv(&self) -> Result<Option<Result<T::Message, RuntimeError>>, RuntimeError> {
-        let sample = self
-            .subscriber
-            .receive()
-            .map_err(|e| RuntimeError::ipc(format!("receive on `{}`", self.name), e))?;
-        Ok(sample.map(|s| codec::decode::<T::Message>(s.payload()).map_err(RuntimeError::from)))
-    }
-
-    /// The full service name.
-    pub fn name(&self) -> &str {
-        &self.name
-    }
-}
-
-impl<T: ControlTopic> Wakeable for ControlReceiver<T> {
     fn listener(&self) -> &Listener<Ipc> {
         &self.listener
     }
