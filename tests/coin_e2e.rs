@@ -195,27 +195,12 @@ fn the_rig_runs_as_separate_processes_and_ctrl_c_leaves_nothing_behind() {
 fn sigterm_to_the_orchestrator_alone_stops_every_child() {
     let dir = scratch("coin-sigterm");
     let exp = coin_experiment(&dir, "coin-term", 500, "[1.0]", "");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(&exp)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .stdout(std::process::Stdio::null());
-    let mut orch = Guard::spawn(cmd);
-    let domain = orchestrator_domain(orch.pid());
-    let start = Instant::now();
-    while processes_with_arg(&domain)
-        .iter()
-        .filter(|(_, a)| a.iter().any(|x| x == "learner"))
-        .count()
-        == 0
-    {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "learner never started"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let (mut orch, domain, _) = start_run_until(
+        &exp,
+        &dir.join("out"),
+        "learner",
+        std::process::Stdio::inherit(),
+    );
     orch.signal(libc::SIGTERM);
     let status = orch.wait_for(Duration::from_secs(30));
     assert_eq!(status.code(), Some(130));
@@ -229,27 +214,12 @@ fn sigterm_to_the_orchestrator_alone_stops_every_child() {
 fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans_up() {
     let dir = scratch("coin-kill9");
     let exp = coin_experiment(&dir, "coin-kill", 500, "[1.0]", "");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(&exp)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .stdout(std::process::Stdio::null());
-    let mut orch = Guard::spawn(cmd);
-    let domain = orchestrator_domain(orch.pid());
-    let start = Instant::now();
-    while processes_with_arg(&domain)
-        .iter()
-        .filter(|(_, a)| a.iter().any(|x| x == "learner"))
-        .count()
-        == 0
-    {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "learner never started"
-        );
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let (mut orch, domain, _) = start_run_until(
+        &exp,
+        &dir.join("out"),
+        "learner",
+        std::process::Stdio::inherit(),
+    );
     orch.signal(libc::SIGKILL);
     orch.wait_for(Duration::from_secs(10));
     // The children get SIGTERM from the kernel (parent-death signal) and stop by themselves.

@@ -4,7 +4,7 @@
 mod common;
 
 use std::process::Stdio;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use common::*;
 
@@ -14,29 +14,7 @@ fn start(dir: &std::path::Path, timeouts: &str, kind: &str) -> (Guard, String, u
     let exp = coin_experiment(dir, "coin-supervised", 500, "[1.0]", "");
     let text = std::fs::read_to_string(&exp).unwrap() + timeouts;
     std::fs::write(&exp, text).unwrap();
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(&exp)
-        .arg("--out")
-        .arg(dir.join("out"))
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped());
-    let orch = Guard::spawn(cmd);
-    let domain = orchestrator_domain(orch.pid());
-    let start = Instant::now();
-    loop {
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "no {kind} started"
-        );
-        if let Some((pid, _)) = processes_with_arg(&domain)
-            .into_iter()
-            .find(|(_, a)| a.iter().any(|x| x == kind))
-        {
-            return (orch, domain, pid);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    start_run_until(&exp, &dir.join("out"), kind, Stdio::piped())
 }
 
 fn stderr_of(orch: &mut Guard) -> String {

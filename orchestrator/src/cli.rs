@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::control::ActorKind;
 use temper_runtime::ActorArgs;
+use temper_runtime::shutdown::Shutdown;
 
 use crate::deployment::{self, Outcome};
 use crate::experiment::Experiment;
@@ -125,9 +126,19 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 protocol_version: as_protocol_version,
             };
             let kind = ActorKind::from(kind);
-            run_actor(kind, &args)
-                .map_err(|e| e.context(format!("actor {kind} of {}", args.rig)))?;
-            Ok(ExitCode::SUCCESS)
+            // Handlers first, so a stop request is seen however early it comes.
+            let _ = Shutdown::install();
+            match run_actor(kind, &args) {
+                // Stopped by SIGINT/SIGTERM, possibly in the middle of starting: a clean stop.
+                Err(e) if Shutdown::signalled() => {
+                    tracing::info!("{kind} of {} stopped: {e:#}", args.rig);
+                    Ok(ExitCode::SUCCESS)
+                }
+                result => {
+                    result.map_err(|e| e.context(format!("actor {kind} of {}", args.rig)))?;
+                    Ok(ExitCode::SUCCESS)
+                }
+            }
         }
         Command::Run { experiment, out } => {
             let exp = match &experiment {

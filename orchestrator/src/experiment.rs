@@ -4,6 +4,7 @@ use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+pub use temper_simulator::SmartCameraMode;
 
 /// The embedded default experiment (`temper run` with no file).
 pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.toml");
@@ -115,17 +116,6 @@ pub enum RigKind {
     Sim,
     /// Real hardware (Dynamixel backends come with issue 6).
     Real,
-}
-
-/// Smart-camera modes (SPEC §4).
-#[derive(Debug, Clone, Copy, Default, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "kebab-case")]
-pub enum SmartCameraMode {
-    /// One datagram per trigger: simulated runs go at full speed.
-    #[default]
-    OnRequest,
-    /// One datagram per cycle, as the paper's camera.
-    Cycle,
 }
 
 /// Timeouts of the deployment, s.

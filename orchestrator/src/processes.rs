@@ -93,6 +93,10 @@ impl Processes {
                 "--config",
                 config_json,
             ])
+            .env(
+                temper_runtime::shutdown::PARENT_PID_ENV,
+                std::process::id().to_string(),
+            )
             .stdin(Stdio::null())
             .kill_on_drop(true)
             .spawn()

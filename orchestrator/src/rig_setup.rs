@@ -31,14 +31,9 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
     };
     sim.smart_camera.bind = smart_camera.to_string();
     sim.smart_camera.cycle_s = rig.smart_camera_cycle_s;
-    match rig.smart_camera_mode {
-        SmartCameraMode::OnRequest => {
-            sim.smart_camera.mode = temper_simulator::SmartCameraMode::OnRequest
-        }
-        SmartCameraMode::Cycle => {
-            sim.smart_camera.mode = temper_simulator::SmartCameraMode::Cycle;
-            sim.smart_camera.send_to = Some(camera_bind.to_string());
-        }
+    sim.smart_camera.mode = rig.smart_camera_mode;
+    if rig.smart_camera_mode == SmartCameraMode::Cycle {
+        sim.smart_camera.send_to = Some(camera_bind.to_string());
     }
     let gripper = temper_gripper_driver::Config {
         connect_timeout_s: t.connect_s,

@@ -177,3 +177,31 @@ pub fn journal(dir: &Path) -> Vec<serde_json::Value> {
         .map(|l| serde_json::from_str(l).unwrap())
         .collect()
 }
+
+/// Starts `temper run EXP --out OUT` (stdout discarded, stderr as given) and waits until a
+/// process of `kind` runs in its domain. Returns the orchestrator, its domain and that pid.
+pub fn start_run_until(exp: &Path, out: &Path, kind: &str, stderr: Stdio) -> (Guard, String, u32) {
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(exp)
+        .arg("--out")
+        .arg(out)
+        .stdout(Stdio::null())
+        .stderr(stderr);
+    let orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    let start = Instant::now();
+    loop {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no {kind} started"
+        );
+        if let Some((pid, _)) = processes_with_arg(&domain)
+            .into_iter()
+            .find(|(_, a)| a.iter().any(|x| x == kind))
+        {
+            return (orch, domain, pid);
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}

@@ -5,6 +5,9 @@ use std::sync::{Arc, OnceLock};
 
 use crate::RuntimeError;
 
+/// The environment variable in which an orchestrator passes its pid to its children.
+pub const PARENT_PID_ENV: &str = "TEMPER_PARENT_PID";
+
 static PROCESS_FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
 
 /// Set once SIGINT or SIGTERM arrived.
@@ -26,6 +29,17 @@ impl Shutdown {
         }
         // SAFETY: prctl(PR_SET_PDEATHSIG) takes plain integers and has no memory effects.
         unsafe { libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) };
+        // A parent that died before the prctl above sends no signal: compare with the pid the
+        // orchestrator put in our environment.
+        if let Some(parent) = std::env::var(PARENT_PID_ENV)
+            .ok()
+            .and_then(|p| p.parse::<i32>().ok())
+        {
+            // SAFETY: getppid() has no preconditions.
+            if unsafe { libc::getppid() } != parent {
+                flag.store(true, Ordering::Relaxed);
+            }
+        }
         Ok(Self(Arc::clone(PROCESS_FLAG.get_or_init(|| flag))))
     }
 
