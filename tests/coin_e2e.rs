@@ -119,11 +119,10 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
 
 #[test]
 fn the_rig_runs_as_separate_processes_and_ctrl_c_leaves_nothing_behind() {
+    // The embedded default experiment (500 episodes × 2 learners), stopped halfway.
     let dir = scratch("coin-ctrl-c");
-    let exp = coin_experiment(&dir, "coin-long", 500, "[1.0]", "");
     let mut cmd = temper();
     cmd.arg("run")
-        .arg(&exp)
         .arg("--out")
         .arg(dir.join("out"))
         .stdout(std::process::Stdio::null());

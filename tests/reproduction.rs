@@ -12,10 +12,24 @@ use common::*;
 fn the_default_experiment_reproduces_fig_10_and_fig_9() {
     let dir = scratch("default");
     let mut cmd = temper();
-    cmd.arg("run").arg("--out").arg(dir.join("out"));
-    let (status, stdout, stderr) = run(cmd, Duration::from_secs(900));
-    assert!(status.success(), "{stdout}\n{stderr}");
+    cmd.arg("run")
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::piped());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    let status = orch.wait_for(Duration::from_secs(900));
+    let mut stdout = String::new();
+    std::io::Read::read_to_string(orch.child.stdout.as_mut().unwrap(), &mut stdout).unwrap();
+    assert!(status.success(), "{stdout}");
     assert!(stdout.contains("embedded default experiment"), "{stdout}");
+    // After the run: no process and no shared memory of its domain are left.
+    assert!(
+        processes_with_arg(&domain).is_empty(),
+        "{:?}",
+        processes_with_arg(&domain)
+    );
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
     let mut rows = csv::Reader::from_path(dir.join("out/summary.csv")).unwrap();
     let headers = rows.headers().unwrap().clone();
     let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
