@@ -16,6 +16,7 @@ pub mod codec;
 pub mod control;
 pub mod gripper;
 pub mod header;
+pub mod s0_world;
 pub mod scene;
 pub mod seed;
 pub mod servo;
