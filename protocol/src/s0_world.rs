@@ -132,6 +132,9 @@ pub const BALL: ObjectSpec = ObjectSpec {
     com_height_m: 0.040,
 };
 
+// SPEC §3: the ball is larger than the gripper can hold across its middle.
+const _: () = assert!(2.0 * 0.040 > GRIPPER.max_aperture_m);
+
 /// Where an object is presented: on the table in front of the arm, m (world x, y).
 pub const PRESENT_AT: [f64; 2] = [0.30, 0.0];
 
@@ -256,9 +259,5 @@ mod tests {
     fn objects_match_spec_sizes() {
         assert_eq!(CUBE.height(), 0.05);
         assert!((PIN.height() - 0.12).abs() < 1e-12);
-        assert!(
-            2.0 * 0.040 > GRIPPER.max_aperture_m,
-            "the ball must not fit the gripper across its middle"
-        );
     }
 }
