@@ -133,7 +133,10 @@ pub const BALL: ObjectSpec = ObjectSpec {
 };
 
 // SPEC §3: the ball is larger than the gripper can hold across its middle.
-const _: () = assert!(2.0 * 0.040 > GRIPPER.max_aperture_m);
+const _: () = match BALL.shape {
+    ObjectShape::Sphere { radius } => assert!(2.0 * radius > GRIPPER.max_aperture_m),
+    _ => panic!("the ball is a sphere"),
+};
 
 /// Where an object is presented: on the table in front of the arm, m (world x, y).
 pub const PRESENT_AT: [f64; 2] = [0.30, 0.0];
