@@ -1,9 +1,12 @@
-//! temper-learner: the S1 coin Q-learner (SPEC §4) — and, later, the S0 graspability learner.
+//! temper-learner: the S1 coin Q-learner (SPEC §4) and the S0 graspability learner (SPEC §3).
 //!
 //! The pure core ([`state`], [`qtable`], [`policy`], [`reward`], [`episode`]) is the science,
 //! tested with no IPC; [`episode::CoinLearner`] runs the corrected S1 episode loop over any
 //! [`rig::CoinRig`]. [`run()`] wires it to a rig's actor processes ([`process_rig`]) and reports
 //! every episode to the orchestrator.
+//!
+//! [`s0`] is the S0 graspability learner: [`s0::GraspabilityLearner`] runs SPEC §3's reference
+//! trial loop one trial at a time over any [`s0::TrialRig`].
 
 #![warn(missing_docs)]
 
@@ -16,6 +19,7 @@ pub mod qtable;
 pub mod reply;
 pub mod reward;
 pub mod rig;
+pub mod s0;
 pub mod state;
 
 #[cfg(test)]
