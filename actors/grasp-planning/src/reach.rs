@@ -1,0 +1,54 @@
+//! Whether the arm can put its tool at a pose: the inverse-kinematics question of SPEC §2's
+//! feasibility filter, behind a trait so the Cyton's real IK plugs in later.
+
+use nalgebra::Isometry3;
+
+/// Answers "has the inverse kinematics a solution for this tool pose?".
+pub trait Reach {
+    /// Whether the arm can reach `tool_pose` (the tool frame of [`crate::tool_pose`]), world frame.
+    fn reachable(&self, tool_pose: &Isometry3<f64>) -> bool;
+}
+
+impl<T: Reach + ?Sized> Reach for &T {
+    fn reachable(&self, tool_pose: &Isometry3<f64>) -> bool {
+        (**self).reachable(tool_pose)
+    }
+}
+
+/// A stand-in for IK: every orientation is reachable within `radius` of the base (world origin).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SphereReach {
+    /// Reach radius from the base, m.
+    pub radius: f64,
+}
+
+impl Default for SphereReach {
+    /// SPEC §2/§5: the Cyton's "about 45 cm".
+    fn default() -> Self {
+        Self { radius: 0.45 }
+    }
+}
+
+impl Reach for SphereReach {
+    fn reachable(&self, tool_pose: &Isometry3<f64>) -> bool {
+        tool_pose.translation.vector.norm() <= self.radius
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Translation3;
+
+    #[test]
+    fn sphere_reach_is_a_ball_about_the_base() {
+        let r = SphereReach::default();
+        assert!(r.reachable(&Translation3::new(0.3, 0.3, 0.0).into()));
+        assert!(!r.reachable(&Translation3::new(0.3, 0.3, 0.2).into()));
+        fn through<R: Reach>(reach: R) -> bool {
+            reach.reachable(&Isometry3::identity())
+        }
+        let dynamic: &dyn Reach = &r;
+        assert!(through(dynamic));
+    }
+}
