@@ -14,6 +14,8 @@ pub mod arm;
 pub mod camera;
 pub mod codec;
 pub mod control;
+pub mod cyton;
+pub mod frame;
 pub mod gripper;
 pub mod header;
 pub mod s0_world;

@@ -154,7 +154,7 @@ pub struct GripperSpec {
     pub finger_length_m: f64,
 }
 
-/// [I] The gripper of SPEC §5 (the Cyton's own gripper; dimensions are our reading).
+/// \[I\] The gripper of SPEC §5 (the Cyton's own gripper; dimensions are our reading).
 pub const GRIPPER: GripperSpec = GripperSpec {
     max_aperture_m: 0.065,
     finger_width_m: 0.018,
@@ -231,7 +231,7 @@ pub struct CameraPlacement {
     pub target: [f64; 3],
 }
 
-/// [I] The S0 camera: about 1 m from the object, looking down at it at about 33°.
+/// \[I\] The S0 camera: about 1 m from the object, looking down at it at about 33°.
 pub const CAMERA: CameraPlacement = CameraPlacement {
     eye: [0.30, -0.85, 0.55],
     target: [0.30, 0.0, 0.03],

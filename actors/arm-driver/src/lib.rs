@@ -3,19 +3,30 @@
 //! the safety envelope (a box cut by the ABB IRB 140's 810 mm reach, SPEC §5) without moving,
 //! and moves the rest on a backend: `sim` (the simulator's arm bus); a Dynamixel arm later.
 //!
-//! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`] — is tested without
-//! IPC; [`run`] wires it to iceoryx2.
+//! S0 (the Robai Cyton Veta, `temper_protocol::cyton`): [`plan_grasp`] turns a grasp pair and
+//! an action (approach ω, slide |R_v|; SPEC §3) into a checked [`Plan`] of pre-grasp, grasp,
+//! lift, retreat and home, and [`joint_trajectory`] times it within the joint and tool speeds.
+//!
+//! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`], the S0 motions — is
+//! tested without IPC; [`run`] wires it to iceoryx2.
 
 #![warn(missing_docs)]
 
 pub mod actor;
+pub mod approach;
 pub mod backend;
 pub mod config;
 pub mod driver;
 pub mod envelope;
 pub mod geometry;
+pub mod grasp_plan;
+pub mod motion_config;
+pub mod motion_error;
 pub mod planner;
+pub mod segment;
 pub mod sim;
+pub mod trajectory;
+pub mod workspace;
 
 pub use actor::run;
 pub use backend::{ArmBackend, BackendFault};
@@ -25,3 +36,11 @@ pub use envelope::{Envelope, EnvelopeError};
 pub use geometry::RigGeometry;
 pub use planner::{GoalError, Planner, Poses};
 pub use sim::SimArm;
+
+pub use approach::{Approach, GraspAction, PairError, PairGoal};
+pub use grasp_plan::{Plan, plan_grasp, plan_home};
+pub use motion_config::{MotionConfig, MotionConfigError};
+pub use motion_error::{Goal, MotionError};
+pub use segment::PlanStep;
+pub use trajectory::{SpeedLimits, Trajectory, TrajectoryError, Waypoint, joint_trajectory};
+pub use workspace::{Workspace, WorkspaceViolation};

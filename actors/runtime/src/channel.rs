@@ -117,7 +117,11 @@ fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
         .enable_safe_overflow(qos.safe_overflow)
 }
 
-fn connect_if_client(actor: &Actor, name: &str, role: Role) -> Result<ServiceName, RuntimeError> {
+pub(crate) fn connect_if_client(
+    actor: &Actor,
+    name: &str,
+    role: Role,
+) -> Result<ServiceName, RuntimeError> {
     if let Role::Connect(timeout) = role {
         wait_for_service(actor, name, timeout)?;
     }

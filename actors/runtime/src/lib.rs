@@ -19,6 +19,7 @@ pub mod clock;
 pub mod control_channel;
 pub mod domain;
 pub mod error;
+pub mod frame_channel;
 pub mod logging;
 pub mod shutdown;
 

@@ -1,0 +1,164 @@
+//! Depth frames over iceoryx2: a `[f32; 3]` slice service with a [`FrameHeader`], written in
+//! place into the loaned shared memory (no copy, no serialization) and read in place.
+
+use iceoryx2::port::listener::Listener;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::port::subscriber::Subscriber;
+use iceoryx2::prelude::*;
+use iceoryx2::sample::Sample;
+use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
+use temper_protocol::Scope;
+use temper_protocol::frame::{FRAME_PATH, FrameHeader};
+
+use crate::channel::{Ipc, Role, Wakeable, connect_if_client, full_name, open_event};
+use crate::{Actor, RuntimeError, now_ns};
+
+/// One point of an organized cloud.
+pub type Point = [f32; 3];
+
+type FrameService = PortFactory<Ipc, [Point], FrameHeader>;
+
+/// Frame QoS: one publisher, a few readers (perception, a capture tool), no history, and a
+/// queue of one: a stale frame is never worth reading.
+const QOS: temper_protocol::Qos = temper_protocol::Qos {
+    buffer: 1,
+    history: 0,
+    max_publishers: 1,
+    max_subscribers: 3,
+    safe_overflow: true,
+};
+
+fn open_frames(actor: &Actor, role: Role) -> Result<(String, FrameService), RuntimeError> {
+    let name = full_name(actor, Scope::Rig, FRAME_PATH);
+    let iox = connect_if_client(actor, &name, role)?;
+    let service = actor
+        .node()
+        .service_builder(&iox)
+        .publish_subscribe::<[Point]>()
+        .user_header::<FrameHeader>()
+        .subscriber_max_buffer_size(QOS.buffer)
+        .subscriber_max_borrowed_samples(2)
+        .history_size(QOS.history)
+        .max_publishers(QOS.max_publishers)
+        .max_subscribers(QOS.max_subscribers)
+        .max_nodes(QOS.max_publishers + QOS.max_subscribers)
+        .enable_safe_overflow(QOS.safe_overflow)
+        .open_or_create()
+        .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
+    Ok((name, service))
+}
+
+/// The camera's end: loans a frame, lets the caller write every point in place, sends it.
+pub struct FrameSender {
+    name: String,
+    _service: FrameService,
+    publisher: Publisher<Ipc, [Point], FrameHeader>,
+    notifier: Notifier<Ipc>,
+}
+
+impl FrameSender {
+    /// Opens the frame service of the actor's rig for frames of up to `max_points` points.
+    pub fn open(actor: &Actor, max_points: usize) -> Result<Self, RuntimeError> {
+        let (name, service) = open_frames(actor, Role::Serve)?;
+        let publisher = service
+            .publisher_builder()
+            .initial_max_slice_len(max_points)
+            .allocation_strategy(AllocationStrategy::Static)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
+        let notifier = open_event(actor, &name, QOS)?
+            .notifier_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            _service: service,
+            publisher,
+            notifier,
+        })
+    }
+
+    /// Sends a frame of `header.width × header.height` points; `point(i)` computes point `i`
+    /// (row-major) straight into shared memory. Returns the number of readers.
+    pub fn send_with(
+        &self,
+        mut header: FrameHeader,
+        point: impl FnMut(usize) -> Point,
+    ) -> Result<usize, RuntimeError> {
+        let n = header.width as usize * header.height as usize;
+        header.header.stamp_ns = now_ns();
+        let mut sample = self
+            .publisher
+            .loan_slice_uninit(n)
+            .map_err(|e| RuntimeError::ipc(format!("loan of {n} points on `{}`", self.name), e))?;
+        *sample.user_header_mut() = header;
+        let delivered = sample
+            .write_from_fn(point)
+            .send()
+            .map_err(|e| RuntimeError::ipc(format!("send on `{}`", self.name), e))?;
+        self.notifier
+            .notify()
+            .map_err(|e| RuntimeError::ipc(format!("notify on `{}`", self.name), e))?;
+        Ok(delivered)
+    }
+}
+
+/// A received frame, borrowed in place from shared memory until dropped.
+pub struct Frame(Sample<Ipc, [Point], FrameHeader>);
+
+impl Frame {
+    /// The header.
+    pub fn header(&self) -> &FrameHeader {
+        self.0.user_header()
+    }
+
+    /// The points, row-major.
+    pub fn points(&self) -> &[Point] {
+        self.0.payload()
+    }
+}
+
+/// A reader's end of the frame service.
+pub struct FrameReceiver {
+    name: String,
+    _service: FrameService,
+    subscriber: Subscriber<Ipc, [Point], FrameHeader>,
+    listener: Listener<Ipc>,
+}
+
+impl FrameReceiver {
+    /// Opens the frame service of the actor's rig, waiting for the camera as `role` says.
+    pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
+        let (name, service) = open_frames(actor, role)?;
+        let subscriber = service
+            .subscriber_builder()
+            .buffer_size(QOS.buffer)
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
+        let listener = open_event(actor, &name, QOS)?
+            .listener_builder()
+            .create()
+            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        Ok(Self {
+            name,
+            _service: service,
+            subscriber,
+            listener,
+        })
+    }
+
+    /// The newest frame, if one is queued.
+    pub fn try_recv(&self) -> Result<Option<Frame>, RuntimeError> {
+        self.subscriber
+            .receive()
+            .map(|s| s.map(Frame))
+            .map_err(|e| RuntimeError::ipc(format!("receive on `{}`", self.name), e))
+    }
+}
+
+impl Wakeable for FrameReceiver {
+    fn listener(&self) -> &Listener<Ipc> {
+        &self.listener
+    }
+}
