@@ -16,6 +16,7 @@ pub mod codec;
 pub mod control;
 pub mod cyton;
 pub mod frame;
+pub mod grasp;
 pub mod gripper;
 pub mod header;
 pub mod s0_world;

@@ -2,42 +2,10 @@
 //! tool poses of one trial, before any kinematics or workspace check.
 
 use std::f64::consts::PI;
-use std::fmt;
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use serde::{Deserialize, Serialize};
+use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
-/// SPEC §3: the approach direction ω of an S0 action.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Approach {
-    /// From above: the tool's z axis points down.
-    TopDown,
-    /// Horizontal, perpendicular to the pair axis, from the side facing away from the base.
-    Side,
-}
-
-impl fmt::Display for Approach {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(match self {
-            Approach::TopDown => "top-down",
-            Approach::Side => "side",
-        })
-    }
-}
-
-/// SPEC §3: the slides |R_v| an action may ask for, cm.
-pub const SLIDES_CM: [u8; 3] = [0, 1, 2];
-
-/// SPEC §3: one S0 action, A = [|R_v|, ω].
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct GraspAction {
-    /// ω.
-    pub approach: Approach,
-    /// |R_v|, cm, one of [`SLIDES_CM`]; \[I\] the grasp point moves by it along world +x.
-    pub slide_cm: u8,
-}
+pub use temper_protocol::grasp::{Approach, GraspAction, approach_direction, tool_rotation};
 
 /// A grasp pair as the arm needs it (SPEC §2): two edge points in the world frame and the
 /// pair's orientation φ in the xy plane.
@@ -75,9 +43,6 @@ pub enum PairError {
         /// The accepted difference (modulo 180°), degrees.
         tolerance_deg: f64,
     },
-    /// The slide is none of [`SLIDES_CM`].
-    #[error("slide |R_v| = {0} cm is not one of 0, 1, 2 cm")]
-    Slide(u8),
 }
 
 /// Shortest distance between two line directions (angles modulo π), rad, in [0, π/2].
@@ -147,40 +112,12 @@ pub struct PoseDistances {
 }
 
 /// The tool orientation with z along `approach` and x along `closing` (both unit, orthogonal).
-fn tool_rotation(approach: Vector3<f64>, closing: Vector3<f64>) -> UnitQuaternion<f64> {
-    let y = approach.cross(&closing);
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
-        &[closing, y, approach],
-    )))
-}
-
-/// The approach direction (the tool's z axis) of `approach` for a pair with closing line
-/// `closing` at grasp point `at`. \[I\] A side approach comes from the side facing away from
-/// the base (its horizontal component along `at` is ≥ 0), so the arm reaches past nothing.
-pub fn approach_direction(
-    approach: Approach,
-    closing: &Vector3<f64>,
-    at: &Point3<f64>,
-) -> Vector3<f64> {
-    match approach {
-        Approach::TopDown => -Vector3::z(),
-        Approach::Side => {
-            let n = Vector3::new(-closing.y, closing.x, 0.0);
-            if n.x * at.x + n.y * at.y >= 0.0 {
-                n
-            } else {
-                -n
-            }
-        }
-    }
-}
-
 /// The hand orientations a plan may use for one action: the closing line either way round
 /// (a parallel gripper is symmetric under a half-turn about its approach axis).
 pub fn hand_rotations(approach: &Vector3<f64>, closing: &Vector3<f64>) -> [UnitQuaternion<f64>; 2] {
     [
-        tool_rotation(*approach, *closing),
-        tool_rotation(*approach, -*closing),
+        tool_rotation(approach, closing),
+        tool_rotation(approach, &-*closing),
     ]
 }
 
@@ -194,7 +131,7 @@ pub fn grasp_poses(
 ) -> GraspPoses {
     let a = rotation * Vector3::z();
     // SPEC §3: R_v slides the grasp along world x; [I] in the +x direction.
-    let grasp = pair.midpoint() + Vector3::x() * (f64::from(action.slide_cm) / 100.0);
+    let grasp = pair.midpoint() + Vector3::x() * (f64::from(action.slide_cm()) / 100.0);
     let lift = grasp + Vector3::z() * d.lift_m;
     let at = |p: Point3<f64>| Isometry3::from_parts(Translation3::from(p.coords), *rotation);
     GraspPoses {
@@ -209,15 +146,6 @@ pub fn grasp_poses(
 pub fn pair_orientation(p1: &Point3<f64>, p2: &Point3<f64>) -> f64 {
     let phi = (p2.y - p1.y).atan2(p2.x - p1.x).rem_euclid(PI);
     if phi >= PI { 0.0 } else { phi }
-}
-
-/// Checks `action.slide_cm` against [`SLIDES_CM`].
-pub fn check_slide(action: &GraspAction) -> Result<(), PairError> {
-    if SLIDES_CM.contains(&action.slide_cm) {
-        Ok(())
-    } else {
-        Err(PairError::Slide(action.slide_cm))
-    }
 }
 
 #[cfg(test)]
@@ -249,12 +177,14 @@ mod tests {
     fn top_down_poses_stack_above_the_slid_midpoint() {
         let p = pair([0.28, -0.01, 0.03], [0.32, 0.01, 0.03]);
         let closing = p.closing_line(1f64.to_radians()).unwrap();
-        let a = approach_direction(Approach::TopDown, &closing, &p.midpoint());
+        let a = approach_direction(
+            Approach::TopDown,
+            &closing,
+            &p.midpoint(),
+            &Point3::origin(),
+        );
         let [r, flipped] = hand_rotations(&a, &closing);
-        let action = GraspAction {
-            approach: Approach::TopDown,
-            slide_cm: 2,
-        };
+        let action = GraspAction::new(2, Approach::TopDown).unwrap();
         let g = grasp_poses(&p, &action, &r, &DIST);
         assert!(close(
             g.grasp.translation.vector,
@@ -284,14 +214,11 @@ mod tests {
         // A pair along x in front of the base: approach along ±y, the outward one is +y at y ≥ 0.
         let p = pair([0.28, 0.0, 0.025], [0.32, 0.0, 0.025]);
         let closing = p.closing_line(1f64.to_radians()).unwrap();
-        let a = approach_direction(Approach::Side, &closing, &p.midpoint());
+        let a = approach_direction(Approach::Side, &closing, &p.midpoint(), &Point3::origin());
         assert!(close(a, Vector3::y()));
         let g = grasp_poses(
             &p,
-            &GraspAction {
-                approach: Approach::Side,
-                slide_cm: 0,
-            },
+            &GraspAction::new(0, Approach::Side).unwrap(),
             &hand_rotations(&a, &closing)[0],
             &DIST,
         );
@@ -307,7 +234,7 @@ mod tests {
         let p = pair([0.30, 0.02, 0.025], [0.30, -0.02, 0.025]);
         let closing = p.closing_line(1f64.to_radians()).unwrap();
         assert!(close(
-            approach_direction(Approach::Side, &closing, &p.midpoint()),
+            approach_direction(Approach::Side, &closing, &p.midpoint(), &Point3::origin()),
             Vector3::x()
         ));
     }
@@ -333,12 +260,6 @@ mod tests {
         ));
         p.p1.x = f64::NAN;
         assert_eq!(p.closing_line(tol), Err(PairError::NonFinite));
-        let e = check_slide(&GraspAction {
-            approach: Approach::Side,
-            slide_cm: 3,
-        })
-        .unwrap_err();
-        assert_eq!(e.to_string(), "slide |R_v| = 3 cm is not one of 0, 1, 2 cm");
         assert_eq!(
             pair_orientation(&Point3::origin(), &Point3::new(0.0, -1.0, 0.0)),
             FRAC_PI_2

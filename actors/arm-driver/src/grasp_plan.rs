@@ -99,7 +99,6 @@ pub fn plan_grasp(
     cfg: &MotionConfig,
 ) -> Result<Plan, MotionError> {
     check_start(from)?;
-    approach::check_slide(action)?;
     let closing = pair.closing_line(cfg.phi_tolerance_deg.to_radians())?;
     let unturned =
         approach::grasp_poses(pair, action, &UnitQuaternion::identity(), &cfg.distances());
@@ -110,7 +109,8 @@ pub fn plan_grasp(
             goal: Goal::Grasp,
             violation,
         })?;
-    let a = approach::approach_direction(action.approach, &closing, &grasp_point);
+    let a =
+        approach::approach_direction(action.approach(), &closing, &grasp_point, &Point3::origin());
     let single = IkOptions {
         restarts: false,
         ..cfg.ik
@@ -207,7 +207,7 @@ mod tests {
         let cfg = MotionConfig::default();
         plan_grasp(
             p,
-            &GraspAction { approach, slide_cm },
+            &GraspAction::new(slide_cm, approach).expect("a valid slide"),
             &cfg.home_joints,
             &cfg,
         )
@@ -342,20 +342,13 @@ mod tests {
     fn malformed_pairs_actions_and_starts_are_refused() {
         let cfg = MotionConfig::default();
         let mut p = cube_pair(0.025, 0.5);
-        let top = GraspAction {
-            approach: Approach::TopDown,
-            slide_cm: 0,
-        };
-        let e = plan_grasp(
-            &p,
-            &GraspAction { slide_cm: 5, ..top },
-            &cfg.home_joints,
-            &cfg,
-        )
-        .unwrap_err();
+        let top = GraspAction::new(0, Approach::TopDown).unwrap();
+        // A slide outside 0, 1, 2 cm cannot even be built (temper_protocol::grasp).
         assert_eq!(
-            e.to_string(),
-            "grasp pair: slide |R_v| = 5 cm is not one of 0, 1, 2 cm"
+            GraspAction::new(5, Approach::TopDown)
+                .unwrap_err()
+                .to_string(),
+            "slide |R_v| = 5 cm is not one of the S0 actions' 0, 1, 2 cm"
         );
         p.phi += 0.1;
         assert!(matches!(

@@ -75,5 +75,5 @@ pub use fixtures::{
 };
 pub use observation::Observation;
 pub use pair::{GraspPair, Reference, orientation, wrap_half_turn};
-pub use reach::{Reach, SphereReach};
+pub use reach::{CytonReach, Reach, SphereReach};
 pub use tool_pose::{Approach, tool_pose, tool_pose_in_table};

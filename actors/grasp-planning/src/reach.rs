@@ -1,5 +1,6 @@
 //! Whether the arm can put its tool at a pose: the inverse-kinematics question of SPEC §2's
-//! feasibility filter, behind a trait so the Cyton's real IK plugs in later.
+//! feasibility filter, behind a trait: [`CytonReach`] asks the Cyton Veta's inverse
+//! kinematics (`temper_protocol::cyton`), [`SphereReach`] is a geometric stand-in for tests.
 
 use nalgebra::Isometry3;
 
@@ -35,6 +36,16 @@ impl Reach for SphereReach {
     }
 }
 
+/// The Cyton Veta's damped-least-squares IK (SPEC §5 joint limits) decides.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct CytonReach;
+
+impl Reach for CytonReach {
+    fn reachable(&self, tool_pose: &Isometry3<f64>) -> bool {
+        temper_protocol::cyton::reachable(tool_pose)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -50,5 +61,17 @@ mod tests {
         }
         let dynamic: &dyn Reach = &r;
         assert!(through(dynamic));
+    }
+
+    #[test]
+    fn the_cyton_reaches_a_top_down_grasp_in_front_and_not_one_far_away() {
+        let down = nalgebra::UnitQuaternion::from_axis_angle(
+            &nalgebra::Vector3::x_axis(),
+            std::f64::consts::PI,
+        );
+        let near = Isometry3::from_parts(Translation3::new(0.30, 0.0, 0.03), down);
+        let far = Isometry3::from_parts(Translation3::new(0.70, 0.0, 0.03), down);
+        assert!(CytonReach.reachable(&near));
+        assert!(!CytonReach.reachable(&far));
     }
 }

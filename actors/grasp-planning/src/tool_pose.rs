@@ -1,25 +1,12 @@
 //! The tool pose for a grasp pair and an approach ω (SPEC §3: top-down or side), the one
 //! convention shared by the feasibility filter and the arm driver (see the crate docs).
 
-use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
-use serde::{Deserialize, Serialize};
+use nalgebra::{Isometry3, Point3, Translation3};
 
 use crate::GraspPair;
 
-/// The approach direction ω of an S0 action (SPEC §3).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Approach {
-    /// The tool comes down from above: tool z = −z of the table.
-    TopDown,
-    /// The tool comes horizontally, perpendicular to the pair axis, from the base's side.
-    Side,
-}
-
-impl Approach {
-    /// Both approaches, top-down first.
-    pub const ALL: [Approach; 2] = [Self::TopDown, Self::Side];
-}
+pub use temper_protocol::grasp::Approach;
+use temper_protocol::grasp::{approach_direction, tool_rotation};
 
 /// The tool pose at the grasp, **table frame**: origin at the pair's midpoint, x along
 /// p1 → p2 (the closing line, (cos φ, sin φ, 0)), z the approach direction, y = z × x.
@@ -34,19 +21,10 @@ pub fn tool_pose_in_table(
     base: &Point3<f64>,
 ) -> Isometry3<f64> {
     let x = pair.axis();
-    let z = match approach {
-        Approach::TopDown => -Vector3::z(),
-        Approach::Side => {
-            let n = Vector3::new(-x.y, x.x, 0.0);
-            let from_base = pair.midpoint - base;
-            if n.dot(&from_base) < -1e-12 { -n } else { n }
-        }
-    };
-    let y = z.cross(&x);
-    let rotation = Rotation3::from_matrix_unchecked(Matrix3::from_columns(&[x, y, z]));
+    let z = approach_direction(approach, &x, &pair.midpoint, base);
     Isometry3::from_parts(
         Translation3::from(pair.midpoint.coords),
-        UnitQuaternion::from_rotation_matrix(&rotation),
+        tool_rotation(&z, &x),
     )
 }
 
@@ -65,6 +43,7 @@ pub fn tool_pose(
 mod tests {
     use super::*;
     use crate::Reference;
+    use nalgebra::Vector3;
     use std::f64::consts::FRAC_PI_2;
 
     fn close(a: Vector3<f64>, b: Vector3<f64>) -> bool {

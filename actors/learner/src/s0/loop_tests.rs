@@ -3,7 +3,6 @@
 
 use temper_protocol::seed::{self, Stream};
 
-use super::action::S0Action;
 use super::config::{Method, S0LearnerConfig};
 use super::error::S0Error;
 use super::impulsiveness::ExpectancyReading;
@@ -12,6 +11,7 @@ use super::rig::{TrialError, TrialOutcome};
 use super::temperature::TemperatureCurve;
 use super::test_rig::{FailingRig, FnRig};
 use super::trial_loop::GraspabilityLearner;
+use temper_protocol::grasp::GraspAction;
 
 fn learner(method: Method, pairs: usize) -> GraspabilityLearner {
     let config = S0LearnerConfig {
@@ -144,7 +144,7 @@ fn eq3_inside_the_loop() {
 
 #[test]
 fn same_seeds_give_identical_records_and_seeds_follow_the_derivation() {
-    let outcome = |pair: usize, a: S0Action, seed: u64| {
+    let outcome = |pair: usize, a: GraspAction, seed: u64| {
         Ok(TrialOutcome {
             success: (seed ^ pair as u64 ^ a.index() as u64).is_multiple_of(3),
             ov_cm: (seed % 7) as f64 * 0.3,

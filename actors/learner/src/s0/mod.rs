@@ -6,7 +6,6 @@
 //! [`GraspabilityLearner`] is the reference trial loop as a state machine over any
 //! [`TrialRig`]; everything else is the pure science it is made of.
 
-pub mod action;
 pub mod config;
 pub mod error;
 pub mod frustration;
@@ -30,11 +29,11 @@ mod loop_tests;
 #[cfg(test)]
 mod test_rig;
 
-pub use action::{ACTION_COUNT, Approach, S0Action};
 pub use config::{Method, S0ConfigError, S0LearnerConfig};
 pub use error::S0Error;
 pub use impulsiveness::{ExpectancyReading, ImpulsivenessModel};
 pub use record::{Decision, TrialRecord, TrialRequest, Verdict};
 pub use rig::{TrialError, TrialOutcome, TrialRig};
+pub use temper_protocol::grasp::{ACTION_COUNT, ActionError, Approach, GraspAction};
 pub use temperature::TemperatureCurve;
 pub use trial_loop::GraspabilityLearner;

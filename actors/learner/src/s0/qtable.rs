@@ -3,9 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::action::{ACTION_COUNT, S0Action};
+use temper_protocol::grasp::{ACTION_COUNT, GraspAction};
 
-/// Q values of one grasp pair, in [`S0Action::ALL`] order.
+/// Q values of one grasp pair, in [`GraspAction::ALL`] order.
 pub type QRow = [f64; ACTION_COUNT];
 
 /// α and γ of Eq. 3.
@@ -57,12 +57,12 @@ impl QTable {
     }
 
     /// Q(s, a), if pair `s` exists.
-    pub fn get(&self, s: usize, a: S0Action) -> Option<f64> {
+    pub fn get(&self, s: usize, a: GraspAction) -> Option<f64> {
         self.rows.get(s).map(|r| r[a.index()])
     }
 
     /// Sets Q(s, a); false if pair `s` does not exist.
-    pub fn set(&mut self, s: usize, a: S0Action, q: f64) -> bool {
+    pub fn set(&mut self, s: usize, a: GraspAction, q: f64) -> bool {
         match self.rows.get_mut(s) {
             Some(r) => {
                 r[a.index()] = q;
@@ -85,7 +85,7 @@ impl QTable {
     pub fn update(
         &mut self,
         s: usize,
-        a: S0Action,
+        a: GraspAction,
         r: f64,
         next: Next,
         p: Learning,
@@ -103,15 +103,15 @@ impl QTable {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::s0::action::Approach;
+    use temper_protocol::grasp::Approach;
 
     const P: Learning = Learning {
         alpha: 0.1,
         gamma: 0.9,
     };
 
-    fn act(slide: u8, w: Approach) -> S0Action {
-        S0Action::new(slide, w).unwrap()
+    fn act(slide: u8, w: Approach) -> GraspAction {
+        GraspAction::new(slide, w).unwrap()
     }
 
     #[test]

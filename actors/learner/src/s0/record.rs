@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::action::{Approach, S0Action};
+use temper_protocol::grasp::{Approach, GraspAction};
 
 /// The decision the loop took after a trial (SPEC §3 "Stopping rules").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -65,7 +65,7 @@ pub struct TrialRequest {
     /// The grasp-pair index ρ (into the object's pair list).
     pub pair: usize,
     /// The action to execute.
-    pub action: S0Action,
+    pub action: GraspAction,
     /// E, the expectancy before the trial.
     pub expectancy: f64,
     /// The softmax temperature used (None for M1).
@@ -108,8 +108,8 @@ pub struct TrialRecord {
 
 impl TrialRecord {
     /// The action of the trial.
-    pub fn action(&self) -> Option<S0Action> {
-        S0Action::new(self.slide_cm, self.approach).ok()
+    pub fn action(&self) -> Option<GraspAction> {
+        GraspAction::new(self.slide_cm, self.approach).ok()
     }
 }
 
@@ -142,7 +142,7 @@ mod tests {
         assert_eq!(v["decision"], "not-graspable");
         assert_eq!(v["approach"], "side");
         assert_eq!(serde_json::from_value::<TrialRecord>(v).unwrap(), r);
-        assert_eq!(r.action(), S0Action::new(1, Approach::Side).ok());
+        assert_eq!(r.action(), GraspAction::new(1, Approach::Side).ok());
         assert_eq!(Decision::DropPair.verdict(), None);
         assert_eq!(Decision::Exhausted.verdict(), Some(Verdict::Exhausted));
         assert!(!Verdict::Exhausted.is_graspable());

@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::action::S0Action;
+use temper_protocol::grasp::GraspAction;
 
 /// The result of one trial on the rig.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -33,7 +33,7 @@ pub trait TrialRig {
     fn execute(
         &mut self,
         pair: usize,
-        action: S0Action,
+        action: GraspAction,
         trial_seed: u64,
     ) -> Result<TrialOutcome, TrialError>;
 }

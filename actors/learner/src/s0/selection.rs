@@ -4,8 +4,8 @@
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
-use super::action::{ACTION_COUNT, S0Action};
 use super::qtable::QRow;
+use temper_protocol::grasp::{ACTION_COUNT, GraspAction};
 
 /// The selection rule of one trial, with its parameter for that trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -38,7 +38,7 @@ impl Policy {
 
     /// Draws an action. ε-greedy takes one uniform draw to decide exploration and one more for
     /// the action (or the tie break, if any); softmax takes exactly one draw.
-    pub fn select(&self, row: &QRow, rng: &mut ChaCha8Rng) -> S0Action {
+    pub fn select(&self, row: &QRow, rng: &mut ChaCha8Rng) -> GraspAction {
         match *self {
             Self::EpsilonGreedy { epsilon } => {
                 if rng.random::<f64>() < epsilon {
@@ -84,12 +84,12 @@ pub fn eps_greedy_probabilities(row: &QRow, epsilon: f64) -> [f64; ACTION_COUNT]
 }
 
 /// A uniformly random action.
-pub fn uniform(rng: &mut ChaCha8Rng) -> S0Action {
-    S0Action::ALL[rng.random_range(0..ACTION_COUNT)]
+pub fn uniform(rng: &mut ChaCha8Rng) -> GraspAction {
+    GraspAction::ALL[rng.random_range(0..ACTION_COUNT)]
 }
 
 /// An action of highest Q, ties broken uniformly at random (Q₀ = 0 makes ties common).
-pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> S0Action {
+pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> GraspAction {
     let mask = best(row);
     let mut ties = [0; ACTION_COUNT];
     let mut n = 0;
@@ -98,11 +98,11 @@ pub fn greedy(row: &QRow, rng: &mut ChaCha8Rng) -> S0Action {
         n += 1;
     }
     let pick = if n == 1 { 0 } else { rng.random_range(0..n) };
-    S0Action::ALL[ties[pick]]
+    GraspAction::ALL[ties[pick]]
 }
 
 /// Draws from a distribution with one uniform draw (inverse CDF).
-fn sample(p: &[f64; ACTION_COUNT], rng: &mut ChaCha8Rng) -> S0Action {
+fn sample(p: &[f64; ACTION_COUNT], rng: &mut ChaCha8Rng) -> GraspAction {
     let u = rng.random::<f64>();
     let mut acc = 0.0;
     let mut last = 0;
@@ -111,12 +111,12 @@ fn sample(p: &[f64; ACTION_COUNT], rng: &mut ChaCha8Rng) -> S0Action {
             acc += pi;
             last = i;
             if u < acc {
-                return S0Action::ALL[i];
+                return GraspAction::ALL[i];
             }
         }
     }
     // Rounding can leave Σp a hair below u: the last possible action takes the remainder.
-    S0Action::ALL[last]
+    GraspAction::ALL[last]
 }
 
 #[cfg(test)]

@@ -1,14 +1,14 @@
 //! Test-only rigs for the S0 loop.
 
-use super::action::S0Action;
 use super::rig::{TrialError, TrialOutcome, TrialRig};
+use temper_protocol::grasp::GraspAction;
 
 /// SPEC §3 "Golden values": every trial fails and moves the object ‖O_v‖ = 1.5 cm (≥ 1 cm,
 /// as on the ball). Remembers every call.
 #[derive(Debug, Default)]
 pub struct FailingRig {
     /// (pair, action, seed) of every trial run.
-    pub calls: Vec<(usize, S0Action, u64)>,
+    pub calls: Vec<(usize, GraspAction, u64)>,
 }
 
 /// The golden rig's displacement, cm.
@@ -18,7 +18,7 @@ impl TrialRig for FailingRig {
     fn execute(
         &mut self,
         pair: usize,
-        action: S0Action,
+        action: GraspAction,
         trial_seed: u64,
     ) -> Result<TrialOutcome, TrialError> {
         self.calls.push((pair, action, trial_seed));
@@ -34,12 +34,12 @@ pub struct FnRig<F>(pub F);
 
 impl<F> TrialRig for FnRig<F>
 where
-    F: FnMut(usize, S0Action, u64) -> Result<TrialOutcome, TrialError>,
+    F: FnMut(usize, GraspAction, u64) -> Result<TrialOutcome, TrialError>,
 {
     fn execute(
         &mut self,
         pair: usize,
-        action: S0Action,
+        action: GraspAction,
         trial_seed: u64,
     ) -> Result<TrialOutcome, TrialError> {
         (self.0)(pair, action, trial_seed)
