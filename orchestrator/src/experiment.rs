@@ -46,19 +46,19 @@ pub enum ExperimentKind {
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct CoinSettings {
-    /// Training episodes per run [S] 500.
+    /// Training episodes per run \[S\] 500.
     pub episodes: u32,
-    /// Epoch limit per episode [S] 50.
+    /// Epoch limit per episode \[S\] 50.
     pub epochs: u32,
-    /// Learning rate α [S] 0.3.
+    /// Learning rate α \[S\] 0.3.
     pub alpha: f64,
-    /// Discount γ [S] 0.7.
+    /// Discount γ \[S\] 0.7.
     pub gamma: f64,
-    /// Exploration rates ε to sweep [S] 0.3; 1.0 = the paper's uniform random runs.
+    /// Exploration rates ε to sweep \[S\] 0.3; 1.0 = the paper's uniform random runs.
     pub epsilon: Vec<f64>,
     /// Seeds per setting.
     pub seeds: u32,
-    /// Greedy evaluation episodes after training [I] (Fig 9).
+    /// Greedy evaluation episodes after training \[I\] (Fig 9).
     pub greedy_episodes: u32,
     /// Spin budget of the learner's receive, µs (0 = block at once).
     pub spin_us: u64,

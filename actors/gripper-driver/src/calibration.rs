@@ -82,7 +82,7 @@ impl Fingers {
     }
 
     /// True when finger `finger` is closed: at the last step (or at/below its closed count) or
-    /// pressing with a load at or above its close load (SPEC §4 [I]).
+    /// pressing with a load at or above its close load (SPEC §4 \[I\]).
     pub fn is_closed(&self, finger: usize, position: u16, load: u16) -> bool {
         let cal = &self.calibration[finger];
         self.step_index(finger, position) == STEPS
