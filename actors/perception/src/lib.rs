@@ -1,1 +1,46 @@
-//! S0 perception (RANSAC table, organized connected components, edges, centroid): not built yet.
+//! temper-perception: S0 perception (SPEC §1) as a pure library: one organized depth frame in,
+//! the table and each object's centre of mass μ and edge cloud H out, and the displacement
+//! ‖O_v‖ between two frames. No I/O besides the PCD file helpers; the actor shell comes later.
+//!
+//! # Pipeline ([`perceive`])
+//! 1. An organized cloud, `&[[f32; 3]]` row-major with width and height, camera optical frame,
+//!    NaN for invalid pixels ([`cloud`]); borrowed, so a shared-memory frame is not copied.
+//! 2. The table: RANSAC with PCL `SACSegmentation` semantics, fixed seed ([`ransac`]).
+//! 3. Objects: organized connected components of the non-table points ([`components`]).
+//! 4. μ: the centroid of each cluster ([`scene`]).
+//! 5. H: occluding and high-curvature edge pixels of each cluster ([`edges`]).
+//! 6. ‖O_v‖ = ‖μ_after − μ_before‖ in cm ([`displacement_cm`]).
+//!
+//! Positions are reported in a table frame ([`table_frame`]: z up along the table normal,
+//! origin on the table under the centroid of its visible part, x along the camera's view
+//! direction), valid for any camera pose. Every parameter is in [`PerceptionConfig`] with SPEC
+//! defaults; [`describe()`] prints a scene for the CLI.
+//!
+//! # Files
+//! [`pcd`] reads and writes PCL's PCD v0.7 (ascii, binary, binary_compressed) with our own
+//! [`lzf`] codec.
+
+#![warn(missing_docs)]
+
+pub mod cloud;
+pub mod components;
+pub mod config;
+pub mod describe;
+pub mod edges;
+pub mod error;
+pub mod lzf;
+mod pca;
+pub mod pcd;
+pub mod ransac;
+pub mod scene;
+#[cfg(test)]
+mod synthetic;
+pub mod table_frame;
+
+pub use cloud::{CloudView, OrganizedCloud};
+pub use config::PerceptionConfig;
+pub use describe::describe;
+pub use error::PerceptionError;
+pub use scene::{
+    ObjectPercept, Scene, TablePlane, corresponding, displacement_cm, nearest_object, perceive,
+};
