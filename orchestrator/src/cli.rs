@@ -36,6 +36,12 @@ enum Command {
         /// The run's output folder.
         dir: PathBuf,
     },
+    /// Find the table and the objects in an organized PCD file (PCL's ascii, binary or
+    /// binary_compressed), as S0 perception does, and print them in the table frame.
+    Perceive {
+        /// The PCD file.
+        file: PathBuf,
+    },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
     /// Print the embedded default experiment file.
@@ -192,6 +198,26 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             let exp = Experiment::load(&dir.join("experiment.toml"))?;
             let summaries = report::write_outputs(&dir, &exp)?;
             println!("{}", crate::summary::terminal_table(&summaries));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Perceive { file } => {
+            let pcd = temper_perception::pcd::read_pcd_file(&file)?;
+            let c = &pcd.cloud;
+            let scene = temper_perception::perceive(
+                c.points(),
+                c.width(),
+                c.height(),
+                &temper_perception::PerceptionConfig::default(),
+            )
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+            println!(
+                "{}: {}×{} points ({:?})",
+                file.display(),
+                c.width(),
+                c.height(),
+                pcd.encoding
+            );
+            print!("{}", temper_perception::describe(&scene));
             Ok(ExitCode::SUCCESS)
         }
         Command::Cleanup => {
