@@ -89,14 +89,14 @@ impl ObjectSpec {
     }
 }
 
-/// The cube: a 5 cm ABS block, 60 g.
+/// The cube: a 5 cm ABS block, 60 g; μ 0.8 against the rubber finger pads.
 pub const CUBE: ObjectSpec = ObjectSpec {
     kind: ObjectKind::Cube,
     shape: ObjectShape::Box {
         half: [0.025, 0.025, 0.025],
     },
     mass_kg: 0.060,
-    friction: 0.6,
+    friction: 0.8,
     com_height_m: 0.025,
 };
 

@@ -1,4 +1,5 @@
-//! temper-simulator: the physics of one simulated rig, here the S1 coin world.
+//! temper-simulator: the physics of one simulated rig: the S1 coin world, and (module [`s0`])
+//! the S0 world of S0's V-REP stand-in: table, objects, grasp physics and the depth renderer.
 //!
 //! A pure [`World`] (coin, two finger servos, the arm's tool, a simulated clock) and [`run`],
 //! the actor that serves it: scene resets, the gripper's servo bus and the arm's sim link over
@@ -45,6 +46,7 @@ mod bus;
 mod coin;
 mod config;
 mod finger;
+pub mod s0;
 mod serve;
 mod smart_camera;
 mod world;

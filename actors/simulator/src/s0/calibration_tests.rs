@@ -1,0 +1,294 @@
+//! SPEC §3 "The simulated objects" from the geometry: over grasp pairs from a simple antipodal
+//! sampler (surface points at three heights, pairs through the axis) and many trial seeds, the
+//! rates and displacements fall in bands around the SPEC's figures.
+
+use nalgebra::{Point3, Vector3};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use temper_protocol::s0_world::ObjectKind;
+
+use super::grasp::{Approach, Grasp, GraspOutcome, GraspReason, simulate_grasp};
+use super::grasp_config::GraspConfig;
+use super::push::ObjectMotion;
+use super::scene::{Bodies, SceneObject, presented_pose};
+
+const INSET: f64 = 0.005;
+const DIRECTIONS: usize = 12;
+const SEEDS: u64 = 12;
+
+/// Pairs through the object's axis at z_max − inset, μ_z (the centre of mass) and z_min + inset,
+/// `DIRECTIONS` directions over a half turn; the points are where rays from outside meet the
+/// surface.
+pub(crate) fn antipodal_pairs(o: &SceneObject) -> Vec<(Point3<f64>, Point3<f64>)> {
+    let spec = o.body.spec;
+    let c = o.pose.translation.vector;
+    let mut pairs = Vec::new();
+    for z in [spec.height() - INSET, spec.com_height_m, INSET] {
+        for k in 0..DIRECTIONS {
+            let a = std::f64::consts::PI * k as f64 / DIRECTIONS as f64;
+            let u = Vector3::new(a.cos(), a.sin(), 0.0);
+            let centre = Point3::new(c.x, c.y, z);
+            let hit = |s: f64| {
+                let from = centre + u * (s * 0.3);
+                o.ray_solid()
+                    .cast_ray(&from, &(-u * s), 0.6)
+                    .map(|h| from - u * s * h.distance)
+            };
+            if let (Some(p1), Some(p2)) = (hit(-1.0), hit(1.0)) {
+                pairs.push((p1, p2));
+            }
+        }
+    }
+    pairs
+}
+
+struct Stats {
+    trials: usize,
+    successes: usize,
+    failures: Vec<GraspOutcome>,
+}
+
+impl Stats {
+    fn rate(&self) -> f64 {
+        self.successes as f64 / self.trials as f64
+    }
+    fn mean_failure_cm(&self, motion: Option<ObjectMotion>) -> f64 {
+        let v: Vec<f64> = self
+            .failures
+            .iter()
+            .filter(|o| motion.is_none_or(|m| o.motion == m))
+            .map(|o| o.displacement_m.norm() * 100.0)
+            .collect();
+        v.iter().sum::<f64>() / v.len().max(1) as f64
+    }
+    fn share(&self, motion: ObjectMotion) -> f64 {
+        self.failures.iter().filter(|o| o.motion == motion).count() as f64
+            / self.failures.len().max(1) as f64
+    }
+}
+
+fn run(kind: ObjectKind, approach: Approach) -> Stats {
+    let cfg = GraspConfig::default();
+    let o = SceneObject {
+        body: Bodies::new().expect("shapes").get(kind),
+        pose: presented_pose(),
+    };
+    let mut s = Stats {
+        trials: 0,
+        successes: 0,
+        failures: Vec::new(),
+    };
+    for (i, (p1, p2)) in antipodal_pairs(&o).into_iter().enumerate() {
+        let g = Grasp::from_pair(&p1, &p2, approach).expect("pair");
+        for seed in 0..SEEDS {
+            let mut rng = ChaCha8Rng::seed_from_u64(seed * 1000 + i as u64);
+            let out = simulate_grasp(&o, &g, &cfg, &mut rng);
+            s.trials += 1;
+            if out.success {
+                s.successes += 1;
+            } else {
+                s.failures.push(out);
+            }
+        }
+    }
+    s
+}
+
+fn report(kind: ObjectKind, approach: Approach, s: &Stats) {
+    let mut reasons = std::collections::BTreeMap::<String, usize>::new();
+    for f in &s.failures {
+        let key = match f.reason {
+            GraspReason::TooWide(_) => "TooWide".to_string(),
+            r => format!("{r:?}"),
+        };
+        *reasons.entry(key).or_default() += 1;
+    }
+    println!(
+        "{kind:?} {approach:?}: p = {:.3} over {}; failure ‖O_v‖ mean {:.2} cm; toppled {:.2} ({:.2} cm) rolled {:.2} ({:.2} cm); {reasons:?}",
+        s.rate(),
+        s.trials,
+        s.mean_failure_cm(None),
+        s.share(ObjectMotion::Toppled),
+        s.mean_failure_cm(Some(ObjectMotion::Toppled)),
+        s.share(ObjectMotion::Rolled),
+        s.mean_failure_cm(Some(ObjectMotion::Rolled)),
+    );
+}
+
+/// The rates from the geometry, printed (`cargo test -p temper-simulator --release
+/// calibration_report -- --ignored --nocapture`).
+#[test]
+#[ignore = "prints the calibration table"]
+fn calibration_report() {
+    for kind in ObjectKind::ALL {
+        for approach in [Approach::TopDown, Approach::Side] {
+            report(kind, approach, &run(kind, approach));
+        }
+    }
+}
+
+#[test]
+fn the_cube_is_grasped_on_most_pairs_from_both_approaches_and_a_failure_nudges_it() {
+    for approach in [Approach::TopDown, Approach::Side] {
+        let s = run(ObjectKind::Cube, approach);
+        assert!(
+            (0.55..=0.9).contains(&s.rate()),
+            "{approach:?}: p = {}",
+            s.rate()
+        );
+        assert_eq!(
+            s.share(ObjectMotion::Toppled) + s.share(ObjectMotion::Rolled),
+            0.0,
+            "a cube never topples or rolls"
+        );
+        let nudge = s.mean_failure_cm(None);
+        assert!(
+            (0.1..=2.5).contains(&nudge),
+            "{approach:?}: mean failure displacement {nudge} cm"
+        );
+    }
+    let top = run(ObjectKind::Cube, Approach::TopDown).mean_failure_cm(None);
+    assert!(
+        top <= 1.0,
+        "top-down failures nudge the cube by millimetres: {top} cm"
+    );
+}
+
+#[test]
+fn the_pin_is_graspable_from_the_top_on_some_pairs_and_its_failures_mostly_topple_it() {
+    let top = run(ObjectKind::Pin, Approach::TopDown);
+    let side = run(ObjectKind::Pin, Approach::Side);
+    assert!(
+        (0.3..=0.65).contains(&top.rate()),
+        "top-down p = {}",
+        top.rate()
+    );
+    assert!(
+        side.rate() <= 0.35 && side.rate() < top.rate() - 0.2,
+        "side p = {} vs top {}",
+        side.rate(),
+        top.rate()
+    );
+    for s in [&top, &side] {
+        let toppled = s.mean_failure_cm(Some(ObjectMotion::Toppled));
+        assert!(
+            (4.0..=8.0).contains(&toppled),
+            "a toppled pin's centre of mass moves {toppled} cm"
+        );
+    }
+    assert!(
+        side.share(ObjectMotion::Toppled) >= 0.45,
+        "side failures topple it: {}",
+        side.share(ObjectMotion::Toppled)
+    );
+    assert!(
+        top.share(ObjectMotion::Toppled) >= 0.1,
+        "{}",
+        top.share(ObjectMotion::Toppled)
+    );
+}
+
+#[test]
+fn the_ball_is_never_grasped_and_every_contact_rolls_it() {
+    for approach in [Approach::TopDown, Approach::Side] {
+        let s = run(ObjectKind::Ball, approach);
+        assert_eq!(s.successes, 0, "{approach:?}");
+        let touched: Vec<&GraspOutcome> = s
+            .failures
+            .iter()
+            .filter(|o| o.reason != GraspReason::Miss)
+            .collect();
+        assert!(
+            touched.iter().all(|o| o.motion == ObjectMotion::Rolled),
+            "{approach:?}: every contact rolls it"
+        );
+        assert!(
+            touched.len() * 10 >= s.trials * 9,
+            "{approach:?}: almost every trial touches it"
+        );
+    }
+    let all: Vec<f64> = [Approach::TopDown, Approach::Side]
+        .into_iter()
+        .flat_map(|a| run(ObjectKind::Ball, a).failures)
+        .filter(|o| o.motion == ObjectMotion::Rolled)
+        .map(|o| o.displacement_m.norm() * 100.0)
+        .collect();
+    let mean = all.iter().sum::<f64>() / all.len() as f64;
+    assert!(
+        (9.0..=15.0).contains(&mean),
+        "the ball rolls ≈ 12 cm: {mean} cm"
+    );
+}
+
+#[test]
+fn a_trial_depends_only_on_its_seed() {
+    let cfg = GraspConfig::default();
+    let o = SceneObject {
+        body: Bodies::new().expect("shapes").get(ObjectKind::Pin),
+        pose: presented_pose(),
+    };
+    let (p1, p2) = antipodal_pairs(&o)[DIRECTIONS + 3];
+    let g = Grasp::from_pair(&p1, &p2, Approach::Side).expect("pair");
+    let outcomes: Vec<GraspOutcome> = (0..3)
+        .map(|_| simulate_grasp(&o, &g, &cfg, &mut ChaCha8Rng::seed_from_u64(42)))
+        .collect();
+    assert!(outcomes.windows(2).all(|w| w[0] == w[1]));
+    let varied = (0..40u64)
+        .map(|s| simulate_grasp(&o, &g, &cfg, &mut ChaCha8Rng::seed_from_u64(s)).success)
+        .collect::<Vec<_>>();
+    assert!(
+        varied.contains(&true) && varied.contains(&false),
+        "the seed's errors matter on a marginal pair"
+    );
+}
+
+#[test]
+fn perception_sees_a_toppled_pin_move_by_centimetres() {
+    use super::camera::DepthCamera;
+    use super::ground_truth::ground_truth;
+    use super::push::resolve_pop;
+    use super::render::RenderConfig;
+    use super::scene::TABLE;
+    let cfg = GraspConfig::default();
+    let cam = DepthCamera::rig();
+    let o = SceneObject {
+        body: Bodies::new().expect("shapes").get(ObjectKind::Pin),
+        pose: presented_pose(),
+    };
+    let before = ground_truth(
+        std::slice::from_ref(&o),
+        &TABLE,
+        &cam,
+        &RenderConfig::default(),
+    )
+    .objects[0];
+    for dir in [Vector3::x(), Vector3::y(), -Vector3::y(), -Vector3::x()] {
+        let r = resolve_pop(&o, &dir, &cfg);
+        assert_eq!(r.motion, ObjectMotion::Toppled);
+        let fallen = SceneObject {
+            pose: r.pose,
+            ..o.clone()
+        };
+        let after = ground_truth(
+            std::slice::from_ref(&fallen),
+            &TABLE,
+            &cam,
+            &RenderConfig::default(),
+        )
+        .objects[0];
+        let (Some(a), Some(b)) = (after.visible_centroid, before.visible_centroid) else {
+            panic!("the pin is visible")
+        };
+        // SPEC §1 step 6 measures ‖O_v‖ between visible centroids: a fall moves it 6–8 cm.
+        let seen = (a - b).norm() * 100.0;
+        assert!(
+            (4.0..=9.0).contains(&seen),
+            "{dir:?}: visible centroid moved {seen} cm"
+        );
+        assert!(
+            fallen.pose.translation.z < 0.03,
+            "it lies on the table: {}",
+            fallen.pose.translation
+        );
+    }
+}

@@ -1,0 +1,239 @@
+//! The renderer against analytic values: the table's depth, determinism, noise, shadows.
+
+use nalgebra::Point3;
+use temper_protocol::s0_world::{ObjectKind, XTION, axial_noise_sigma, depth_step};
+
+use super::camera::DepthCamera;
+use super::ground_truth::{ground_truth, table_plane};
+use super::render::{LABEL_NONE, LABEL_OBJECT0, LABEL_TABLE, RenderConfig, render};
+use super::scene::{Bodies, SceneObject, TABLE, presented_pose};
+
+fn scene(kind: ObjectKind) -> Vec<SceneObject> {
+    vec![SceneObject {
+        body: Bodies::new().expect("shapes").get(kind),
+        pose: presented_pose(),
+    }]
+}
+
+/// The analytic depth of the table at pixel (u, v): the ray's world z must fall by the eye's height.
+fn table_depth(cam: &DepthCamera, u: u32, v: u32) -> f64 {
+    let d = cam.pose.rotation * cam.pixel_ray(u, v);
+    -cam.pose.translation.vector.z / d.z
+}
+
+#[test]
+fn the_table_depth_at_the_image_centre_is_the_analytic_one() {
+    let cam = DepthCamera::rig();
+    let exact = render(&[], &TABLE, &cam, &RenderConfig::default().noiseless(), 1);
+    let (u, v) = (320, 240);
+    let idx = (v * XTION.width + u) as usize;
+    let z = table_depth(&cam, u, v);
+    assert_eq!(exact.labels[idx], LABEL_TABLE);
+    assert!(
+        (f64::from(exact.points[idx][2]) - z).abs() < 1e-5,
+        "{:?} vs {z}",
+        exact.points[idx]
+    );
+    // On the table plane: n·p + d = 0 in the optical frame.
+    let p = exact.points[idx].map(f64::from);
+    assert!(
+        table_plane(&cam)
+            .distance(&Point3::new(p[0], p[1], p[2]))
+            .abs()
+            < 1e-5
+    );
+    // With the sensor model the depth stays within 5 σ plus one quantisation step.
+    let noisy = render(&[], &TABLE, &cam, &RenderConfig::default(), 1);
+    let dz = f64::from(noisy.points[idx][2]) - z;
+    assert!(
+        dz.abs() < 5.0 * axial_noise_sigma(z) + depth_step(z),
+        "{dz}"
+    );
+}
+
+#[test]
+fn a_seed_gives_the_same_frame_and_another_seed_another() {
+    let cam = DepthCamera::rig();
+    let objects = scene(ObjectKind::Pin);
+    let a = render(&objects, &TABLE, &cam, &RenderConfig::default(), 7);
+    let b = render(&objects, &TABLE, &cam, &RenderConfig::default(), 7);
+    let c = render(&objects, &TABLE, &cam, &RenderConfig::default(), 8);
+    let bits = |f: &super::render::Frame| {
+        f.points
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert_ne!(bits(&a), bits(&c));
+}
+
+#[test]
+fn noise_follows_sigma_z_and_depths_sit_on_quantisation_levels() {
+    let cam = DepthCamera::rig();
+    let cfg = RenderConfig {
+        quantise: false,
+        ..RenderConfig::default()
+    };
+    let f = render(&[], &TABLE, &cam, &cfg, 3);
+    let (mut sum, mut n) = (0.0, 0usize);
+    for v in (200..280).step_by(4) {
+        for u in (280..360).step_by(4) {
+            let p = f.points[(v * XTION.width + u) as usize];
+            let z = table_depth(&cam, u, v);
+            sum += ((f64::from(p[2]) - z) / axial_noise_sigma(z)).powi(2);
+            n += 1;
+        }
+    }
+    let var = sum / n as f64;
+    assert!(
+        (0.7..1.3).contains(&var),
+        "normalised variance {var} over {n}"
+    );
+    let q = render(&[], &TABLE, &cam, &RenderConfig::default(), 3);
+    let z = f64::from(q.points[(240 * XTION.width + 320) as usize][2]);
+    let level = 1.0 / z / depth_step(1.0);
+    assert!((level - level.round()).abs() < 1e-3, "{level}");
+}
+
+#[test]
+fn objects_occlude_the_table_and_their_truth_matches_the_pose() {
+    let cam = DepthCamera::rig();
+    let objects = scene(ObjectKind::Cube);
+    let truth = ground_truth(&objects, &TABLE, &cam, &RenderConfig::default());
+    let t = &truth.objects[0];
+    assert!(
+        t.visible_pixels > 1000,
+        "a 5 cm cube at ≈1 m covers thousands of VGA pixels: {}",
+        t.visible_pixels
+    );
+    let c = t.visible_centroid.expect("visible");
+    // The visible surface faces the camera: its centroid is nearer than the cube's centre,
+    // by at most the cube's half diagonal.
+    assert!(
+        (c - t.com).norm() < 0.035 && c.z < t.com.z,
+        "{c} vs {}",
+        t.com
+    );
+    assert!(t.pose.translation.vector.z > 0.9);
+}
+
+#[test]
+fn the_projector_shadow_lies_left_of_an_object() {
+    let cam = DepthCamera::rig();
+    let objects = scene(ObjectKind::Pin);
+    let lit = render(
+        &objects,
+        &TABLE,
+        &cam,
+        &RenderConfig {
+            projector_shadows: false,
+            ..RenderConfig::default().noiseless()
+        },
+        0,
+    );
+    let shaded = render(
+        &objects,
+        &TABLE,
+        &cam,
+        &RenderConfig::default().noiseless(),
+        0,
+    );
+    let (mut left, mut right) = (0usize, 0usize);
+    let (uc, _) = cam
+        .project(&(cam.pose.inverse() * objects[0].com()))
+        .expect("in front");
+    for (idx, (&a, &b)) in lit.labels.iter().zip(&shaded.labels).enumerate() {
+        if a == LABEL_TABLE && b == LABEL_NONE {
+            let u = (idx % XTION.width as usize) as f64;
+            if u < uc { left += 1 } else { right += 1 }
+        }
+    }
+    assert!(
+        left > 50 && left > 10 * right,
+        "shadow pixels left {left}, right {right}"
+    );
+    assert!(shaded.labels.contains(&LABEL_OBJECT0));
+}
+
+#[test]
+fn a_half_resolution_camera_sees_the_same_table() {
+    let full = DepthCamera::rig();
+    let half = DepthCamera::new(full.pose, XTION.scaled(320, 240)).expect("camera");
+    let f = render(&[], &TABLE, &half, &RenderConfig::default().noiseless(), 0);
+    assert_eq!(f.points.len(), 320 * 240);
+    let p = f.points[(120 * 320 + 160) as usize];
+    assert!((f64::from(p[2]) - table_depth(&half, 160, 120)).abs() < 1e-5);
+}
+
+#[test]
+#[ignore = "prints the render time per VGA frame; run with --release --ignored --nocapture"]
+fn render_speed() {
+    // The fastest of 40 frames: other processes on a shared machine only ever slow a frame down.
+    let fastest = |objects: &[SceneObject], cfg: &RenderConfig| {
+        let mut frame = super::render::Frame::default();
+        (0..40u64)
+            .map(|seed| {
+                let t = std::time::Instant::now();
+                super::render::render_into(
+                    &mut frame,
+                    objects,
+                    &TABLE,
+                    &DepthCamera::rig(),
+                    cfg,
+                    seed,
+                );
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    let bare = RenderConfig {
+        projector_shadows: false,
+        ..RenderConfig::default().noiseless()
+    };
+    println!(
+        "table only: {:.2} ms (bare {:.2} ms)",
+        fastest(&[], &RenderConfig::default()),
+        fastest(&[], &bare)
+    );
+    for kind in ObjectKind::ALL {
+        let objects = scene(kind);
+        let no_noise = RenderConfig {
+            axial_noise: false,
+            ..RenderConfig::default()
+        };
+        let no_shadows = RenderConfig {
+            projector_shadows: false,
+            ..RenderConfig::default()
+        };
+        println!(
+            "{kind:?}: {:.2} ms per 640×480 frame (no noise {:.2}, no shadows {:.2}, bare {:.2})",
+            fastest(&objects, &RenderConfig::default()),
+            fastest(&objects, &no_noise),
+            fastest(&objects, &no_shadows),
+            fastest(&objects, &bare)
+        );
+    }
+}
+
+#[test]
+#[ignore = "micro-benchmark of the noise source"]
+fn noise_speed() {
+    use rand::{Rng, SeedableRng};
+    use rand_distr::{Distribution, StandardNormal};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+    let t = std::time::Instant::now();
+    let mut s = 0.0;
+    for _ in 0..307_200 {
+        let g: f64 = StandardNormal.sample(&mut rng);
+        s += g;
+    }
+    println!("normals: {:.2} ms ({s})", t.elapsed().as_secs_f64() * 1e3);
+    let t = std::time::Instant::now();
+    let mut x = 0u64;
+    for _ in 0..307_200 {
+        x ^= rng.next_u64();
+    }
+    println!("u64s: {:.2} ms ({x})", t.elapsed().as_secs_f64() * 1e3);
+}
