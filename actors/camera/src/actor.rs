@@ -3,10 +3,13 @@
 use anyhow::Context as _;
 use temper_protocol::camera::{CoinDetectionTopic, CoinRequestTopic};
 use temper_protocol::control::ActorKind;
+use temper_protocol::frame::FrameRequestTopic;
 use temper_runtime::channel::Role;
+use temper_runtime::frame_channel::FrameSender;
 use temper_runtime::{Actor, ActorArgs, Flow, Receiver, Sender};
 
 use crate::config::Config;
+use crate::depth_sim::SimDepth;
 use crate::detection::detection;
 use crate::link::SmartCameraLink;
 
@@ -25,7 +28,33 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     );
     let rx = Receiver::<CoinRequestTopic>::open(&actor, Role::Serve)?;
     let tx = Sender::<CoinDetectionTopic>::open(&actor, Role::Serve)?;
-    actor.serve(&[&rx], || {
+    // S0: depth frames on request, rendered from the simulator's world.
+    let frame_rx = Receiver::<FrameRequestTopic>::open(&actor, Role::Serve)?;
+    let mut depth = match &cfg.depth {
+        Some(d) => {
+            let source = SimDepth::connect(&actor, d)?;
+            let frames = FrameSender::open(&actor, source.points())?;
+            Some((source, frames))
+        }
+        None => None,
+    };
+    actor.serve(&[&rx, &frame_rx], || {
+        while let Some(req) = frame_rx.try_recv()? {
+            let _span =
+                tracing::debug_span!("frame", trace = req.header.trace_id, seq = req.header.seq)
+                    .entered();
+            match depth.as_mut() {
+                Some((source, frames)) => {
+                    if let Err(e) = source.capture(&actor, &req, frames) {
+                        tracing::warn!("depth frame {} not taken: {e}", req.header.seq);
+                    }
+                }
+                None => tracing::warn!(
+                    "frame request {} refused: this camera has no depth source",
+                    req.header.seq
+                ),
+            }
+        }
         while let Some(req) = rx.try_recv()? {
             let h = req.header;
             let _span = tracing::debug_span!("coin", trace = h.trace_id, seq = h.seq).entered();

@@ -14,6 +14,9 @@ use crate::receiver::AllowList;
 pub struct Config {
     /// The S1 smart-camera UDP source.
     pub udp: UdpConfig,
+    /// The S0 depth source: rendered from the simulator's world (a sim rig); `None` = no depth
+    /// frames.
+    pub depth: Option<crate::depth_sim::DepthConfig>,
 }
 
 /// The S1 smart-camera link (SPEC §4 "Smart camera (UDP)"); every field is an \[I\] value.

@@ -46,6 +46,7 @@
 pub mod actor;
 pub mod board;
 pub mod config;
+pub mod depth_sim;
 pub mod detection;
 pub mod link;
 pub mod receiver;

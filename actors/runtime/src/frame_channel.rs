@@ -1,7 +1,9 @@
 //! Depth frames over iceoryx2: a `[f32; 3]` slice service with a [`FrameHeader`], written in
 //! place into the loaned shared memory (no copy, no serialization) and read in place.
 
-use iceoryx2::port::listener::Listener;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -154,6 +156,45 @@ impl FrameReceiver {
             .receive()
             .map(|s| s.map(Frame))
             .map_err(|e| RuntimeError::ipc(format!("receive on `{}`", self.name), e))
+    }
+}
+
+impl FrameReceiver {
+    /// Waits up to `timeout` for the frame answering request `seq` (frames echo it); older
+    /// frames are dropped on the way.
+    pub fn recv_frame(
+        &self,
+        actor: &Actor,
+        seq: u64,
+        timeout: Duration,
+    ) -> Result<Frame, RuntimeError> {
+        let start = Instant::now();
+        loop {
+            while let Some(frame) = self.try_recv()? {
+                if frame.header().header.seq == seq {
+                    return Ok(frame);
+                }
+            }
+            let elapsed = start.elapsed();
+            if elapsed >= timeout {
+                return Err(RuntimeError::NoReply {
+                    service: self.name.clone(),
+                    seq,
+                    waited: timeout,
+                });
+            }
+            if actor.shutdown_requested() {
+                return Err(RuntimeError::Shutdown);
+            }
+            match self
+                .listener
+                .timed_wait(|_| {}, (timeout - elapsed).min(Duration::from_millis(100)))
+            {
+                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                Err(e) => return Err(RuntimeError::ipc(format!("wait on `{}`", self.name), e)),
+            }
+            actor.heartbeat();
+        }
     }
 }
 

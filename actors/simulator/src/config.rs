@@ -19,6 +19,8 @@ pub struct Config {
     pub smart_camera: SmartCameraConfig,
     /// Sleep for the simulated durations (robot time) instead of answering at once.
     pub realtime: bool,
+    /// How S0 objects are presented for a trial.
+    pub present: crate::s0::PresentConfig,
 }
 
 /// One finger servo's travel and loads, raw Dynamixel counts (S1 Table II).

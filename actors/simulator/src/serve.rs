@@ -6,6 +6,10 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use temper_protocol::arm::{SimArmCommandTopic, SimArmStateTopic};
 use temper_protocol::control::ActorKind;
+use temper_protocol::s0_scene::{
+    ObjectResetTopic, WorldRequestTopic, WorldState, WorldStateTopic, pose_to_wire,
+};
+use temper_protocol::s0_world::ObjectKind;
 use temper_protocol::scene::{SceneReady, SceneReadyTopic, SceneResetTopic};
 use temper_protocol::servo::{GripperBusStateTopic, GripperBusWriteTopic};
 use temper_runtime::channel::{Receiver, Role, Sender};
@@ -37,37 +41,80 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let bus_tx = Sender::<GripperBusStateTopic>::open(&actor, Role::Serve)?;
     let arm_rx = Receiver::<SimArmCommandTopic>::open(&actor, Role::Serve)?;
     let arm_tx = Sender::<SimArmStateTopic>::open(&actor, Role::Serve)?;
+    let object_rx = Receiver::<ObjectResetTopic>::open(&actor, Role::Serve)?;
+    let world_rx = Receiver::<WorldRequestTopic>::open(&actor, Role::Serve)?;
+    let world_tx = Sender::<WorldStateTopic>::open(&actor, Role::Serve)?;
     let servo_ids = cfg.gripper.servo_ids;
+    // The S0 object on the table and its pose (world frame), once one was presented.
+    let mut s0_object: Option<(ObjectKind, nalgebra::Isometry3<f64>)> = None;
 
-    let result = actor.serve(&[&scene_rx, &bus_rx, &arm_rx], || {
-        while let Some(req) = scene_rx.try_recv()? {
-            let _s = tracing::debug_span!("scene", trace = req.header.trace_id).entered();
-            let mut w = lock(&world)?;
-            w.reset(req.episode_seed);
-            tracing::debug!(seed = req.episode_seed, coin = ?w.coin(), "scene reset");
-            let ready = SceneReady {
-                header: req.header.reply(),
-                sim_time_ns: w.sim_time_ns(),
-            };
-            drop(w);
-            scene_tx.send(ready)?;
-        }
-        while let Some(req) = bus_rx.try_recv()? {
-            let _s = tracing::debug_span!("gripper_bus", trace = req.header.trace_id).entered();
-            let (state, motion) = serve_gripper_bus(&mut *lock(&world)?, servo_ids, &req);
-            report(&motion);
-            pace(&actor, cfg.realtime, motion.duration);
-            bus_tx.send(state)?;
-        }
-        while let Some(req) = arm_rx.try_recv()? {
-            let _s = tracing::debug_span!("arm", trace = req.header.trace_id).entered();
-            let (state, motion) = serve_arm(&mut *lock(&world)?, &req);
-            report(&motion);
-            pace(&actor, cfg.realtime, motion.duration);
-            arm_tx.send(state)?;
-        }
-        Ok::<_, anyhow::Error>(Flow::Continue)
-    });
+    let result = actor.serve(
+        &[&scene_rx, &bus_rx, &arm_rx, &object_rx, &world_rx],
+        || {
+            while let Some(req) = object_rx.try_recv()? {
+                let _s = tracing::debug_span!("object", trace = req.header.trace_id).entered();
+                match ObjectKind::from_wire(req.object) {
+                    Some(kind) => {
+                        let pose = crate::s0::presented(&cfg.present, req.trial_seed);
+                        tracing::debug!(?kind, seed = req.trial_seed, "object presented");
+                        s0_object = Some((kind, pose));
+                    }
+                    None => {
+                        tracing::warn!(
+                            "object reset with unknown object {}: the table is cleared",
+                            req.object
+                        );
+                        s0_object = None;
+                    }
+                }
+                let sim_time_ns = lock(&world)?.sim_time_ns();
+                scene_tx.send(SceneReady {
+                    header: req.header.reply(),
+                    sim_time_ns,
+                })?;
+            }
+            while let Some(req) = world_rx.try_recv()? {
+                let sim_time_ns = lock(&world)?.sim_time_ns();
+                let (object, pose) = match s0_object {
+                    Some((kind, pose)) => (kind.to_wire(), pose_to_wire(&pose)),
+                    None => (0, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
+                };
+                world_tx.send(WorldState {
+                    header: req.header.reply(),
+                    object,
+                    pose,
+                    sim_time_ns,
+                })?;
+            }
+            while let Some(req) = scene_rx.try_recv()? {
+                let _s = tracing::debug_span!("scene", trace = req.header.trace_id).entered();
+                let mut w = lock(&world)?;
+                w.reset(req.episode_seed);
+                tracing::debug!(seed = req.episode_seed, coin = ?w.coin(), "scene reset");
+                let ready = SceneReady {
+                    header: req.header.reply(),
+                    sim_time_ns: w.sim_time_ns(),
+                };
+                drop(w);
+                scene_tx.send(ready)?;
+            }
+            while let Some(req) = bus_rx.try_recv()? {
+                let _s = tracing::debug_span!("gripper_bus", trace = req.header.trace_id).entered();
+                let (state, motion) = serve_gripper_bus(&mut *lock(&world)?, servo_ids, &req);
+                report(&motion);
+                pace(&actor, cfg.realtime, motion.duration);
+                bus_tx.send(state)?;
+            }
+            while let Some(req) = arm_rx.try_recv()? {
+                let _s = tracing::debug_span!("arm", trace = req.header.trace_id).entered();
+                let (state, motion) = serve_arm(&mut *lock(&world)?, &req);
+                report(&motion);
+                pace(&actor, cfg.realtime, motion.duration);
+                arm_tx.send(state)?;
+            }
+            Ok::<_, anyhow::Error>(Flow::Continue)
+        },
+    );
     camera.stop();
     result
 }

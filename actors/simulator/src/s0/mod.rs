@@ -30,6 +30,7 @@ pub mod grasp_config;
 pub mod ground_truth;
 pub mod lathe;
 pub mod parry_glue;
+pub mod present;
 pub mod push;
 pub mod render;
 pub mod scene;
@@ -39,6 +40,7 @@ pub use camera::{CameraError, DepthCamera};
 pub use grasp::{Approach, Grasp, GraspError, GraspOutcome, GraspReason, STANDOFF, simulate_grasp};
 pub use grasp_config::{GraspConfig, GraspConfigError};
 pub use ground_truth::{GroundTruth, ObjectTruth, Plane, centroid_of, ground_truth, table_plane};
+pub use present::{PresentConfig, presented};
 pub use push::ObjectMotion;
 pub use render::{
     Frame, LABEL_NONE, LABEL_OBJECT0, LABEL_TABLE, RenderConfig, render, render_into,
