@@ -13,46 +13,6 @@ use temper_protocol::control::ActorKind;
 use temper_runtime::channel::{Receiver, Role, Sender};
 use temper_runtime::{Actor, ActorArgs, SpinBudget};
 
-/// Rig actors started by hand in their own domain, stopped (SIGTERM) and checked on drop.
-struct HandRig {
-    domain: String,
-    actors: Vec<Guard>,
-}
-
-impl HandRig {
-    fn start(tag: &str, kinds: &[&str]) -> Self {
-        let domain = format!("temper_{}_{tag}_", std::process::id());
-        let actors = kinds
-            .iter()
-            .map(|k| {
-                let mut cmd = temper();
-                cmd.args(["actor", k, "--domain", &domain, "--rig", "rig0"]);
-                Guard::spawn(cmd)
-            })
-            .collect();
-        Self { domain, actors }
-    }
-
-    fn stop(mut self) {
-        for a in &self.actors {
-            a.signal(libc::SIGTERM);
-        }
-        for a in &mut self.actors {
-            let status = a.wait_for(Duration::from_secs(20));
-            assert!(
-                status.success(),
-                "an actor failed to stop cleanly: {status:?}"
-            );
-        }
-        assert_eq!(
-            shm_left(&self.domain),
-            Vec::<String>::new(),
-            "shared memory left behind"
-        );
-        remove_global_mgmt(&self.domain);
-    }
-}
-
 #[test]
 fn an_unknown_field_in_the_experiment_file_is_named_and_nothing_starts() {
     let dir = scratch("bad-field");
@@ -74,7 +34,12 @@ fn an_unknown_field_in_the_experiment_file_is_named_and_nothing_starts() {
 fn a_learner_of_another_protocol_version_is_refused_naming_both_versions() {
     let rig = HandRig::start(
         "proto",
-        &["simulator", "gripper-driver", "arm-driver", "camera"],
+        &[
+            ("simulator", "{}"),
+            ("gripper-driver", "{}"),
+            ("arm-driver", "{}"),
+            ("camera", "{}"),
+        ],
     );
     let mut cmd = temper();
     cmd.args([
@@ -100,7 +65,7 @@ fn a_learner_of_another_protocol_version_is_refused_naming_both_versions() {
 
 #[test]
 fn a_goal_outside_the_arm_envelope_is_refused_and_the_driver_keeps_serving() {
-    let rig = HandRig::start("arm", &["simulator", "arm-driver"]);
+    let rig = HandRig::start("arm", &[("simulator", "{}"), ("arm-driver", "{}")]);
     let args = ActorArgs::new(&rig.domain, "rig0");
     let actor = Actor::with_shutdown(
         ActorKind::Learner,

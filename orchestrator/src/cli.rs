@@ -42,6 +42,31 @@ enum Command {
         /// The PCD file.
         file: PathBuf,
     },
+    /// Regenerate the S0 reproduction fixtures (SPEC §2: exactly 84 / 116 / 92 grasp pairs for
+    /// cube / pin / ball) by rendering, perceiving and planning each object in this process.
+    Fixtures {
+        /// Output folder (default: fixtures/, run from the repository root).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Take one depth frame from a running rig's camera and write it as a PCD file.
+    Capture {
+        /// The PCD file to write.
+        #[arg(long)]
+        pcd: PathBuf,
+        /// The deployment's iceoryx2 domain (as its actors were started with).
+        #[arg(long)]
+        domain: String,
+        /// The rig.
+        #[arg(long, default_value = "rig0")]
+        rig: String,
+        /// On a sim rig, present this object first: cube, pin or ball.
+        #[arg(long)]
+        present: Option<String>,
+        /// PCD encoding: ascii, binary or binary-compressed (PCL's default for organized clouds).
+        #[arg(long, default_value = "binary-compressed")]
+        encoding: String,
+    },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
     /// Print the embedded default experiment file.
@@ -218,6 +243,53 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 pcd.encoding
             );
             print!("{}", temper_perception::describe(&scene));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Fixtures { out } => {
+            let generated_by = crate::fixtures::regeneration_command(out.as_deref());
+            let dir = out.unwrap_or_else(|| PathBuf::from(crate::fixtures::DEFAULT_DIR));
+            println!("temper: generating the S0 fixtures in {}", dir.display());
+            for (built, path) in crate::fixtures::write_all(&dir, &generated_by)? {
+                println!("  {}", crate::fixtures::summary_line(&built, &path));
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Capture {
+            pcd,
+            domain,
+            rig,
+            present,
+            encoding,
+        } => {
+            let encoding = match encoding.as_str() {
+                "ascii" => temper_perception::pcd::DataEncoding::Ascii,
+                "binary" => temper_perception::pcd::DataEncoding::Binary,
+                "binary-compressed" => temper_perception::pcd::DataEncoding::BinaryCompressed,
+                other => anyhow::bail!(
+                    "unknown PCD encoding `{other}`: use ascii, binary or binary-compressed"
+                ),
+            };
+            let present = match present.as_deref() {
+                None => None,
+                Some(name) => Some((
+                    temper_protocol::s0_world::ObjectKind::ALL
+                        .into_iter()
+                        .find(|k| k.name() == name)
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("unknown object `{name}`: use cube, pin or ball")
+                        })?,
+                    1,
+                )),
+            };
+            let req = crate::capture::CaptureRequest {
+                domain: &domain,
+                rig: &rig,
+                present,
+                encoding,
+                timeout: std::time::Duration::from_secs(20),
+            };
+            let (w, h) = crate::capture::capture(&req, &pcd)?;
+            println!("wrote a {w}×{h} frame of {rig} to {}", pcd.display());
             Ok(ExitCode::SUCCESS)
         }
         Command::Cleanup => {

@@ -8,10 +8,12 @@
 
 #![warn(missing_docs)]
 
+pub mod capture;
 pub mod cli;
 pub mod control_plane;
 pub mod deployment;
 pub mod experiment;
+pub mod fixtures;
 pub mod journal;
 pub mod plots;
 pub mod processes;

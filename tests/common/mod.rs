@@ -205,3 +205,47 @@ pub fn start_run_until(exp: &Path, out: &Path, kind: &str, stderr: Stdio) -> (Gu
         std::thread::sleep(Duration::from_millis(10));
     }
 }
+
+/// Rig actors started by hand in their own domain, stopped (SIGTERM) and checked on drop.
+pub struct HandRig {
+    pub domain: String,
+    actors: Vec<Guard>,
+}
+
+impl HandRig {
+    /// Starts `kinds` (each `(kind, config JSON)`) on rig0 in a fresh domain.
+    pub fn start(tag: &str, kinds: &[(&str, &str)]) -> Self {
+        let domain = format!("temper_{}_{tag}_", std::process::id());
+        let actors = kinds
+            .iter()
+            .map(|(k, config)| {
+                let mut cmd = temper();
+                cmd.args([
+                    "actor", k, "--domain", &domain, "--rig", "rig0", "--config", config,
+                ]);
+                Guard::spawn(cmd)
+            })
+            .collect();
+        Self { domain, actors }
+    }
+
+    /// Stops every actor (SIGTERM), checks each exited cleanly and left no shared memory.
+    pub fn stop(mut self) {
+        for a in &self.actors {
+            a.signal(libc::SIGTERM);
+        }
+        for a in &mut self.actors {
+            let status = a.wait_for(Duration::from_secs(20));
+            assert!(
+                status.success(),
+                "an actor failed to stop cleanly: {status:?}"
+            );
+        }
+        assert_eq!(
+            shm_left(&self.domain),
+            Vec::<String>::new(),
+            "shared memory left behind"
+        );
+        remove_global_mgmt(&self.domain);
+    }
+}
