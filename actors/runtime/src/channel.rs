@@ -177,6 +177,43 @@ pub(crate) fn open_event(
         .map_err(|e| RuntimeError::ipc(format!("opening event `{name}`"), e))
 }
 
+/// The notifier of the event service next to `name`.
+pub(crate) fn open_notifier(
+    actor: &Actor,
+    name: &str,
+    qos: Qos,
+) -> Result<Notifier<Ipc>, RuntimeError> {
+    open_event(actor, name, qos)?
+        .notifier_builder()
+        .create()
+        .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))
+}
+
+/// The listener of the event service next to `name`.
+pub(crate) fn open_listener(
+    actor: &Actor,
+    name: &str,
+    qos: Qos,
+) -> Result<Listener<Ipc>, RuntimeError> {
+    open_event(actor, name, qos)?
+        .listener_builder()
+        .create()
+        .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))
+}
+
+/// Blocks on `listener` for at most `slice` (100 ms at most, so shutdown and heartbeats are
+/// never starved); a signal that interrupts the wait is a wake-up like any other.
+pub(crate) fn block_on(
+    listener: &Listener<Ipc>,
+    name: &str,
+    slice: Duration,
+) -> Result<(), RuntimeError> {
+    match listener.timed_wait(|_| {}, slice.min(Duration::from_millis(100))) {
+        Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+        Err(e) => Err(RuntimeError::ipc(format!("wait on `{name}`"), e)),
+    }
+}
+
 /// The sending end of a data-plane topic.
 pub struct Sender<T: Topic> {
     name: String,
@@ -194,10 +231,7 @@ impl<T: Topic> Sender<T> {
             .publisher_builder()
             .create()
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
-        let notifier = open_event(actor, &name, T::QOS)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        let notifier = open_notifier(actor, &name, T::QOS)?;
         Ok(Self {
             name,
             service,
@@ -285,10 +319,7 @@ impl<T: Topic> Receiver<T> {
             .buffer_size(T::QOS.buffer)
             .create()
             .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
-        let listener = open_event(actor, &name, T::QOS)?
-            .listener_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        let listener = open_listener(actor, &name, T::QOS)?;
         Ok(Self {
             name,
             _service: service,
@@ -341,13 +372,7 @@ impl<T: Topic> Receiver<T> {
                 std::hint::spin_loop();
                 continue;
             }
-            // Bounded blocking slices, so shutdown and heartbeats are never starved.
-            let slice = (timeout - elapsed).min(Duration::from_millis(100));
-            match self.listener.timed_wait(|_| {}, slice) {
-                // A signal woke us: the loop checks the shutdown flag next.
-                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
-                Err(e) => return Err(RuntimeError::ipc(format!("wait on `{}`", self.name), e)),
-            }
+            block_on(&self.listener, &self.name, timeout - elapsed)?;
             actor.heartbeat();
         }
     }

@@ -11,7 +11,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use temper_protocol::{ControlTopic, Scope, codec};
 
-use crate::channel::{Ipc, Role, Wakeable, full_name, open_bytes, open_event};
+use crate::channel::{Ipc, Role, Wakeable, full_name, open_bytes, open_listener, open_notifier};
 use crate::{Actor, RuntimeError};
 
 /// The sending end of a control-plane topic (serde messages through the codec).
@@ -33,10 +33,7 @@ impl<T: ControlTopic> ControlSender<T> {
             .allocation_strategy(AllocationStrategy::Static)
             .create()
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
-        let notifier = open_event(actor, &name, T::QOS)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        let notifier = open_notifier(actor, &name, T::QOS)?;
         Ok(Self {
             name,
             publisher,
@@ -89,10 +86,7 @@ impl<T: ControlTopic> ControlReceiver<T> {
             .buffer_size(T::QOS.buffer)
             .create()
             .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
-        let listener = open_event(actor, &name, T::QOS)?
-            .listener_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        let listener = open_listener(actor, &name, T::QOS)?;
         Ok(Self {
             name,
             _service: service,

@@ -3,7 +3,7 @@
 
 use std::time::{Duration, Instant};
 
-use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::listener::Listener;
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
@@ -13,7 +13,9 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use temper_protocol::Scope;
 use temper_protocol::frame::{FRAME_PATH, FrameHeader};
 
-use crate::channel::{Ipc, Role, Wakeable, connect_if_client, full_name, open_event};
+use crate::channel::{
+    Ipc, Role, Wakeable, block_on, connect_if_client, full_name, open_listener, open_notifier,
+};
 use crate::{Actor, RuntimeError, now_ns};
 
 /// One point of an organized cloud.
@@ -69,10 +71,7 @@ impl FrameSender {
             .allocation_strategy(AllocationStrategy::Static)
             .create()
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
-        let notifier = open_event(actor, &name, QOS)?
-            .notifier_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("notifier on `{name}`"), e))?;
+        let notifier = open_notifier(actor, &name, QOS)?;
         Ok(Self {
             name,
             _service: service,
@@ -138,10 +137,7 @@ impl FrameReceiver {
             .buffer_size(QOS.buffer)
             .create()
             .map_err(|e| RuntimeError::ipc(format!("subscriber on `{name}`"), e))?;
-        let listener = open_event(actor, &name, QOS)?
-            .listener_builder()
-            .create()
-            .map_err(|e| RuntimeError::ipc(format!("listener on `{name}`"), e))?;
+        let listener = open_listener(actor, &name, QOS)?;
         Ok(Self {
             name,
             _service: service,
@@ -186,13 +182,7 @@ impl FrameReceiver {
             if actor.shutdown_requested() {
                 return Err(RuntimeError::Shutdown);
             }
-            match self
-                .listener
-                .timed_wait(|_| {}, (timeout - elapsed).min(Duration::from_millis(100)))
-            {
-                Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
-                Err(e) => return Err(RuntimeError::ipc(format!("wait on `{}`", self.name), e)),
-            }
+            block_on(&self.listener, &self.name, timeout - elapsed)?;
             actor.heartbeat();
         }
     }
