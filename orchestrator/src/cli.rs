@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{Parser, Subcommand};
 use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::control::ActorKind;
 use temper_runtime::ActorArgs;
@@ -73,8 +73,10 @@ enum Command {
     DefaultExperiment,
     /// Run one actor process (the orchestrator starts these; a lab host may start them by hand).
     Actor {
-        /// Which actor.
-        kind: Kind,
+        /// Which actor: simulator, gripper-driver, arm-driver, camera, perception,
+        /// grasp-planning or learner.
+        #[arg(value_parser = parse_kind)]
+        kind: ActorKind,
         /// The iceoryx2 domain (prefix) of the deployment.
         #[arg(long)]
         domain: String,
@@ -90,29 +92,11 @@ enum Command {
     },
 }
 
-#[derive(Debug, Clone, Copy, ValueEnum)]
-enum Kind {
-    Simulator,
-    GripperDriver,
-    ArmDriver,
-    Camera,
-    Perception,
-    GraspPlanning,
-    Learner,
-}
-
-impl From<Kind> for ActorKind {
-    fn from(k: Kind) -> Self {
-        match k {
-            Kind::Simulator => ActorKind::Simulator,
-            Kind::GripperDriver => ActorKind::GripperDriver,
-            Kind::ArmDriver => ActorKind::ArmDriver,
-            Kind::Camera => ActorKind::Camera,
-            Kind::Perception => ActorKind::Perception,
-            Kind::GraspPlanning => ActorKind::GraspPlanning,
-            Kind::Learner => ActorKind::Learner,
-        }
-    }
+fn parse_kind(name: &str) -> Result<ActorKind, String> {
+    ActorKind::from_name(name).ok_or_else(|| {
+        let names: Vec<&str> = ActorKind::STARTABLE.iter().map(|k| k.name()).collect();
+        format!("unknown actor `{name}`; one of: {}", names.join(", "))
+    })
 }
 
 /// The binary's entry point.
@@ -156,7 +140,6 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 config,
                 protocol_version: as_protocol_version,
             };
-            let kind = ActorKind::from(kind);
             // Handlers first, so a stop request is seen however early it comes.
             let _ = Shutdown::install();
             match run_actor(kind, &args) {

@@ -27,6 +27,22 @@ pub enum ActorKind {
 }
 
 impl ActorKind {
+    /// The kinds a process can be started as (`temper actor <name>`).
+    pub const STARTABLE: [ActorKind; 7] = [
+        Self::Simulator,
+        Self::GripperDriver,
+        Self::ArmDriver,
+        Self::Camera,
+        Self::Perception,
+        Self::GraspPlanning,
+        Self::Learner,
+    ];
+
+    /// The startable kind with this command-line name.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::STARTABLE.into_iter().find(|k| k.name() == name)
+    }
+
     /// The name used on the command line (`temper actor <name>`) and in logs.
     pub fn name(self) -> &'static str {
         match self {
