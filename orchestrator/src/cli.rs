@@ -119,7 +119,8 @@ fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
         ActorKind::ArmDriver => temper_arm_driver::run(args),
         ActorKind::Camera => temper_camera::run(args),
         ActorKind::Learner => temper_learner::run(args),
-        ActorKind::Perception | ActorKind::GraspPlanning | ActorKind::Orchestrator => {
+        ActorKind::Perception => temper_perception::run(args),
+        ActorKind::GraspPlanning | ActorKind::Orchestrator => {
             anyhow::bail!("the {kind} actor is not built yet (S0, issue 3)")
         }
     }

@@ -19,6 +19,7 @@ pub mod frame;
 pub mod grasp;
 pub mod gripper;
 pub mod header;
+pub mod percept;
 pub mod s0_scene;
 pub mod s0_world;
 pub mod scene;

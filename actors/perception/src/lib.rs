@@ -22,6 +22,7 @@
 
 #![warn(missing_docs)]
 
+pub mod actor;
 pub mod cloud;
 pub mod components;
 pub mod config;
@@ -37,6 +38,7 @@ pub mod scene;
 mod synthetic;
 pub mod table_frame;
 
+pub use actor::run;
 pub use cloud::{CloudView, OrganizedCloud};
 pub use config::PerceptionConfig;
 pub use describe::describe;
