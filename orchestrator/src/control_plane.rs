@@ -55,7 +55,7 @@ impl ControlPlane {
                         return Err(e);
                     }
                 };
-                actor.serve(&[&reports, &beats], || {
+                let mut forward = || {
                     while let Some(msg) = reports.try_recv()? {
                         let _ = tx.send(
                             msg.map_or_else(|e| Inbound::Malformed(e.to_string()), Inbound::Report),
@@ -68,7 +68,10 @@ impl ControlPlane {
                         ));
                     }
                     Ok::<_, RuntimeError>(Flow::Continue)
-                })
+                };
+                actor.serve(&[&reports, &beats], &mut forward)?;
+                // What arrived between the last wake-up and the stop is forwarded too.
+                forward().map(|_| ())
             })?;
         match ready_rx.recv() {
             Ok(Ok(())) => Ok(Self {

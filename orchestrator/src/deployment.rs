@@ -7,7 +7,7 @@ use std::process::ExitStatus;
 use std::time::Duration;
 
 use temper_protocol::PROTOCOL_VERSION;
-use temper_protocol::control::{ActorKind, Phase, Report};
+use temper_protocol::control::{ActorKind, EpisodeRecord, Phase, Report};
 use temper_runtime::Domain;
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
@@ -108,10 +108,12 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
         })
         .collect();
 
+    let mut seen = Seen::new();
     let outcome = supervise(
         exp,
         &mut procs,
         &mut runs,
+        &mut seen,
         &mut journal,
         &mut inbound,
         &mut exits,
@@ -124,13 +126,14 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
     procs
         .stop_all(&mut exits, Duration::from_secs_f64(exp.timeouts.stop_s))
         .await;
-    // Reports still queued (none are expected once the learners are gone).
+    // The control plane forwards what was still queued when it stops: episodes that finished
+    // while the experiment was stopping are journaled too, never dropped.
+    control.stop()?;
     while let Ok(msg) = inbound.try_recv() {
-        if let Inbound::Report(r) = msg {
-            tracing::debug!("late report after stop: {r:?}");
+        if let Inbound::Report(Report::Episode(record)) = msg {
+            journal_episode(&runs, &mut seen, &mut journal, record)?;
         }
     }
-    control.stop()?;
     let finished = runs.iter().filter(|r| r.done).count();
     journal.append(&Event::ExperimentEnded {
         status: match &outcome {
@@ -155,10 +158,41 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
     Ok(outcome)
 }
 
+/// Episodes journaled so far: (run id, greedy phase, episode index).
+type Seen = HashSet<(String, bool, u32)>;
+
+/// Journals an episode once; a duplicate or a record of an unknown run is reported, not written.
+fn journal_episode(
+    runs: &[RunState],
+    seen: &mut Seen,
+    journal: &mut Journal,
+    record: EpisodeRecord,
+) -> std::io::Result<()> {
+    let Some(state) = runs.iter().find(|r| r.spec.run_id == record.run_id) else {
+        tracing::warn!("episode record of unknown run {}: ignored", record.run_id);
+        return Ok(());
+    };
+    if !seen.insert((
+        record.run_id.clone(),
+        record.phase == Phase::Greedy,
+        record.episode,
+    )) {
+        tracing::warn!(
+            "duplicate episode {} of run {}: not journaled twice",
+            record.episode,
+            record.run_id
+        );
+        return Ok(());
+    }
+    let rig = state.rig.clone().unwrap_or_default();
+    journal.append(&Event::Episode { rig, record })
+}
+
 async fn supervise(
     exp: &Experiment,
     procs: &mut Processes,
     runs: &mut [RunState],
+    seen: &mut Seen,
     journal: &mut Journal,
     inbound: &mut mpsc::UnboundedReceiver<Inbound>,
     exits: &mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
@@ -172,7 +206,6 @@ async fn supervise(
     }
     let mut free: VecDeque<String> = exp.rigs.iter().map(|r| r.id.clone()).collect();
     let mut queue: VecDeque<usize> = (0..runs.len()).collect();
-    let mut seen: HashSet<(String, u8, u32)> = HashSet::new();
     let settings = exp.coin_settings();
     let total = runs.len();
     let mut finished = 0usize;
@@ -241,19 +274,7 @@ async fn supervise(
                 }
             }
             Some(msg) = inbound.recv() => match msg {
-                Inbound::Report(Report::Episode(record)) => {
-                    let key = (record.run_id.clone(), u8::from(record.phase == Phase::Greedy), record.episode);
-                    let Some(state) = runs.iter().find(|r| r.spec.run_id == record.run_id) else {
-                        tracing::warn!("episode record of unknown run {}: ignored", record.run_id);
-                        continue;
-                    };
-                    if !seen.insert(key) {
-                        tracing::warn!("duplicate episode {} of run {}: not journaled twice", record.episode, record.run_id);
-                        continue;
-                    }
-                    let rig = state.rig.clone().unwrap_or_default();
-                    journal.append(&Event::Episode { rig, record })?;
-                }
+                Inbound::Report(Report::Episode(record)) => journal_episode(runs, seen, journal, record)?,
                 Inbound::Report(Report::Started { run_id, pid }) => tracing::debug!("run {run_id} started (pid {pid})"),
                 Inbound::Report(Report::Finished { run_id, episodes }) => {
                     if let Some(state) = runs.iter_mut().find(|r| r.spec.run_id == run_id) {
