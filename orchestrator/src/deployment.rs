@@ -59,7 +59,8 @@ struct RunState {
     spec: RunSpec,
     rig: Option<String>,
     finished_report: bool,
-    exited_ok: bool,
+    /// When its learner exited cleanly.
+    exited_at: Option<tokio::time::Instant>,
     done: bool,
 }
 
@@ -103,7 +104,7 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
             spec: s.clone(),
             rig: None,
             finished_report: false,
-            exited_ok: false,
+            exited_at: None,
             done: false,
         })
         .collect();
@@ -158,6 +159,9 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
     Ok(outcome)
 }
 
+/// How long a cleanly exited learner's `Finished` report may lag behind its exit.
+const EXIT_GRACE: Duration = Duration::from_secs(5);
+
 /// Episodes journaled so far: (run id, greedy phase, episode index).
 type Seen = HashSet<(String, bool, u32)>;
 
@@ -209,7 +213,6 @@ async fn supervise(
     let settings = exp.coin_settings();
     let total = runs.len();
     let mut finished = 0usize;
-    let mut exit_grace: Option<(usize, tokio::time::Instant)> = None;
     let activity = Duration::from_secs_f64(exp.timeouts.activity_s);
     let mut activity_check = tokio::time::interval(Duration::from_secs(1));
     loop {
@@ -245,7 +248,13 @@ async fn supervise(
         if finished == total {
             return Ok(Outcome::Complete);
         }
-        let grace_deadline = exit_grace.map(|(_, t)| t);
+        // A learner that exited cleanly must have reported its end within the grace time.
+        let waiting_end = runs
+            .iter()
+            .filter(|r| !r.finished_report)
+            .filter_map(|r| r.exited_at)
+            .min();
+        let grace_deadline = waiting_end.map(|t| t + EXIT_GRACE);
         tokio::select! {
             // Signals first: on Ctrl-C the children see SIGINT too, and their exits must not be
             // mistaken for failures.
@@ -256,10 +265,7 @@ async fn supervise(
                 let p = procs.exited(id, status).clone();
                 match &p.purpose {
                     Purpose::Learner { run, .. } if status.success() => {
-                        runs[*run].exited_ok = true;
-                        if !runs[*run].finished_report {
-                            exit_grace = Some((*run, tokio::time::Instant::now() + Duration::from_secs(5)));
-                        }
+                        runs[*run].exited_at = Some(tokio::time::Instant::now());
                     }
                     _ => {
                         let why = format!("{} exited with {}", p.describe(), describe_status(&status));
@@ -302,19 +308,18 @@ async fn supervise(
                 }
             }
             _ = sleep_until(grace_deadline) => {
-                if let Some((run, _)) = exit_grace.take() && !runs[run].finished_report {
-                    return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", runs[run].spec.run_id)));
+                if let Some(r) = runs.iter().filter(|r| !r.finished_report && r.exited_at.is_some()).min_by_key(|r| r.exited_at) {
+                    return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", r.spec.run_id)));
                 }
             }
         }
         // A run is done when its learner both reported its end and exited cleanly.
         for r in runs
             .iter_mut()
-            .filter(|r| !r.done && r.finished_report && r.exited_ok)
+            .filter(|r| !r.done && r.finished_report && r.exited_at.is_some())
         {
             r.done = true;
             finished += 1;
-            exit_grace = exit_grace.filter(|(run, _)| *run != r.spec.index);
             let rig = r.rig.clone().unwrap_or_default();
             println!(
                 "[{finished}/{total}] run {} (ε = {}, seed {}) finished on {rig}",
