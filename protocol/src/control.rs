@@ -140,6 +140,13 @@ pub enum Report {
     },
     /// One finished episode.
     Episode(EpisodeRecord),
+    /// One finished S0 trial.
+    Trial {
+        /// Run id.
+        run_id: String,
+        /// The trial.
+        record: crate::s0_record::TrialRecord,
+    },
     /// The run finished after `episodes` records.
     Finished {
         /// Run id.

@@ -57,6 +57,26 @@ pub const JOINT_LIMITS: [[f64; 2]; JOINT_COUNT] = [
 /// SPEC §5: the gripper servo's limits `[min, max]`, rad.
 pub const GRIPPER_LIMITS: [f64; 2] = [-1.0, 1.0];
 
+/// \[I\] The gripper's open command (fingers at the full aperture), rad.
+pub const GRIPPER_OPEN_RAD: f64 = GRIPPER_LIMITS[1];
+
+/// \[I\] The gripper's close command (fingers together when nothing is between them), rad.
+pub const GRIPPER_CLOSED_RAD: f64 = GRIPPER_LIMITS[0];
+
+/// \[I\] Dynamixel position counts per radian (AX/MX series: 1024 counts over 300°).
+pub const COUNTS_PER_RAD: f64 = 1023.0 / (300.0 * core::f64::consts::PI / 180.0);
+
+/// The servo's goal count for `rad` (512 at 0 rad), clamped to the gripper's limits.
+pub fn gripper_counts(rad: f64) -> u16 {
+    let rad = rad.clamp(GRIPPER_LIMITS[0], GRIPPER_LIMITS[1]);
+    (512.0 + rad * COUNTS_PER_RAD).round() as u16
+}
+
+/// The angle of a gripper servo position count, rad.
+pub fn gripper_rad(counts: u16) -> f64 {
+    (f64::from(counts) - 512.0) / COUNTS_PER_RAD
+}
+
 /// \[I\] Base (table) to the shoulder pitch axis, m.
 pub const BASE_HEIGHT_M: f64 = 0.12;
 /// \[I\] Shoulder pitch axis to elbow pitch axis, m.
@@ -487,6 +507,15 @@ mod tests {
     use std::f64::consts::FRAC_PI_2;
 
     use super::*;
+
+    #[test]
+    fn gripper_counts_map_the_limits_and_round_trip() {
+        assert_eq!(gripper_counts(0.0), 512);
+        assert_eq!(gripper_counts(GRIPPER_OPEN_RAD), 707);
+        assert_eq!(gripper_counts(GRIPPER_CLOSED_RAD), 317);
+        assert_eq!(gripper_counts(5.0), gripper_counts(GRIPPER_OPEN_RAD));
+        assert!((gripper_rad(gripper_counts(0.5)) - 0.5).abs() < 0.5 / COUNTS_PER_RAD);
+    }
 
     /// A deterministic uniform draw in [0, 1) from a counter (SplitMix64, as `seed` uses).
     fn uniform(counter: &mut u64) -> f64 {

@@ -14,6 +14,8 @@ pub enum GripperOp {
     Step = 2,
     /// Report the current state without moving.
     Query = 3,
+    /// S0: close until the fingers meet the object or their closed limit.
+    Close = 4,
 }
 
 impl GripperOp {
@@ -23,6 +25,7 @@ impl GripperOp {
             1 => Some(Self::Open),
             2 => Some(Self::Step),
             3 => Some(Self::Query),
+            4 => Some(Self::Close),
             _ => None,
         }
     }
