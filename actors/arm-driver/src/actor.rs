@@ -1,30 +1,49 @@
-//! The arm-driver actor: serves arm goals over iceoryx2 on the configured backend.
+//! The arm-driver actor: serves arm goals over iceoryx2 on the configured backend, S1 coin
+//! goals or S0 trial steps by the configured [`Mode`].
 
 use anyhow::Context as _;
 use temper_protocol::arm::{ArmGoalTopic, ArmStatusTopic};
 use temper_protocol::control::ActorKind;
+use temper_protocol::s0_trial::{S0ArmGoalTopic, S0ArmStatusTopic};
 use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ActorArgs, Flow, Receiver, RuntimeError, Sender};
 
 use crate::backend::ArmBackend;
-use crate::config::{Backend, Config};
+use crate::config::{Backend, Config, Mode};
 use crate::driver::Driver;
+use crate::s0_backend::ToolBackend;
+use crate::s0_driver::S0Driver;
+use crate::s0_sim::SimTool;
 use crate::sim::SimArm;
 
-/// Runs the arm driver until shutdown: connects its backend, then answers every
-/// [`ArmGoalTopic`] goal with an [`ArmStatusTopic`] status.
+/// Runs the arm driver until shutdown: connects its backend, then answers every goal of its
+/// mode — [`ArmGoalTopic`] with [`ArmStatusTopic`] (`coin`), [`S0ArmGoalTopic`] with
+/// [`S0ArmStatusTopic`] (`graspability`).
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: Config = args.parse_config()?;
     let s = cfg.validate().context("arm-driver configuration")?;
     let actor = Actor::start(ActorKind::ArmDriver, args)?;
-    match s.backend {
-        Backend::Sim => {
+    match (s.mode, s.backend) {
+        (Mode::Coin, Backend::Sim) => {
             let arm = match SimArm::connect(&actor, s.connect_timeout, s.reply_timeout) {
                 // Stopped before the simulator appeared: a clean exit, not a failure.
                 Err(RuntimeError::Shutdown) => return Ok(()),
                 r => r.context("connecting the sim arm backend to the rig's simulator")?,
             };
             serve(&actor, Driver::new(s.planner, arm, s.reach_tolerance_m))
+        }
+        (Mode::Graspability, Backend::Sim) => {
+            let tool = match SimTool::connect(&actor, s.connect_timeout, s.reply_timeout) {
+                Err(RuntimeError::Shutdown) => return Ok(()),
+                r => r.context("connecting the S0 sim arm backend to the rig's simulator")?,
+            };
+            let driver = S0Driver::new(
+                s.motion,
+                tool,
+                f64::from(s.reach_tolerance_m),
+                s.orientation_tolerance_rad,
+            );
+            serve_s0(&actor, driver)
         }
     }
 }
@@ -36,6 +55,21 @@ fn serve<B: ArmBackend>(actor: &Actor, mut driver: Driver<B>) -> anyhow::Result<
     actor.serve(&[&rx], || {
         while let Some(goal) = rx.try_recv()? {
             tx.send(driver.handle(&goal))?;
+        }
+        Ok::<_, anyhow::Error>(Flow::Continue)
+    })?;
+    Ok(())
+}
+
+fn serve_s0<B: ToolBackend>(actor: &Actor, mut driver: S0Driver<B>) -> anyhow::Result<()> {
+    let rx = Receiver::<S0ArmGoalTopic>::open(actor, Role::Serve)?;
+    let tx = Sender::<S0ArmStatusTopic>::open(actor, Role::Serve)?;
+    tracing::info!("arm driver serving S0 goals on `{}`", rx.name());
+    actor.serve(&[&rx], || {
+        while let Some(goal) = rx.try_recv()? {
+            if tx.send(driver.handle(&goal))? == 0 {
+                tracing::warn!("S0 arm status {} reached no receiver", goal.header.seq);
+            }
         }
         Ok::<_, anyhow::Error>(Flow::Continue)
     })?;

@@ -1,4 +1,5 @@
-//! The interface every arm backend implements (sim today, a Dynamixel arm later).
+//! The interface every S1 arm backend implements (sim today, a Dynamixel arm later), and the
+//! faults every backend (S1 and S0) reports.
 
 use std::time::Duration;
 
@@ -31,6 +32,23 @@ pub enum BackendFault {
         reached: [f32; 3],
         /// The distance between them, mm.
         miss_mm: f32,
+    },
+    /// The device reported a tool pose that is not a finite pose (S0).
+    #[error("the arm reported an unusable tool pose {0:?}")]
+    BadToolPose([f64; 7]),
+    /// The tool stopped too far from the commanded pose (S0).
+    #[error(
+        "the tool stopped {miss_mm:.1} mm and {angle_deg:.2}° from the commanded pose (limits {limit_mm:.1} mm, {limit_deg:.2}°)"
+    )]
+    MissedToolPose {
+        /// Position miss, mm.
+        miss_mm: f64,
+        /// Orientation miss, degrees.
+        angle_deg: f64,
+        /// The accepted position miss, mm.
+        limit_mm: f64,
+        /// The accepted orientation miss, degrees.
+        limit_deg: f64,
     },
     /// The actor is shutting down.
     #[error("the arm driver is shutting down")]

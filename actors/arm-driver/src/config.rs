@@ -7,6 +7,7 @@ use temper_protocol::arm::ArmMotion;
 
 use crate::envelope::{Envelope, EnvelopeError};
 use crate::geometry::RigGeometry;
+use crate::motion_config::{MotionConfig, MotionConfigError};
 use crate::planner::{Planner, Poses};
 
 /// Which arm the driver moves.
@@ -18,10 +19,24 @@ pub enum Backend {
     Sim,
 }
 
+/// Which rig the driver serves: the goals it answers and the arm it moves.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Mode {
+    /// S1 coin grasping: `arm/goal` → `arm/status` on the simulator's arm bus.
+    #[default]
+    Coin,
+    /// S0 graspability: `arm/s0_goal` → `arm/s0_status` with the Cyton on the simulator's tool
+    /// link.
+    Graspability,
+}
+
 /// The arm driver's configuration (JSON from `--config`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// The rig kind: S1 `coin` or S0 `graspability`.
+    pub mode: Mode,
     /// The backend.
     pub backend: Backend,
     /// The safety envelope in the base frame.
@@ -36,11 +51,17 @@ pub struct Config {
     pub reply_timeout_s: f64,
     /// Largest distance between goal and reached position before it is a fault, m.
     pub reach_tolerance_m: f32,
+    /// \[I\] S0: largest angle between the commanded and the reached tool orientation before
+    /// it is a fault, degrees.
+    pub orientation_tolerance_deg: f64,
+    /// S0 motion settings (used in `graspability` mode).
+    pub motion: MotionConfig,
 }
 
 impl Default for Config {
     fn default() -> Self {
         Self {
+            mode: Mode::Coin,
             backend: Backend::Sim,
             envelope: Envelope::default(),
             geometry: RigGeometry::default(),
@@ -48,6 +69,8 @@ impl Default for Config {
             connect_timeout_s: 10.0,
             reply_timeout_s: 10.0,
             reach_tolerance_m: 0.005,
+            orientation_tolerance_deg: 1.0,
+            motion: MotionConfig::default(),
         }
     }
 }
@@ -55,6 +78,8 @@ impl Default for Config {
 /// A [`Config`] after validation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Settings {
+    /// The rig kind.
+    pub mode: Mode,
     /// The backend.
     pub backend: Backend,
     /// Envelope, geometry and poses.
@@ -65,6 +90,10 @@ pub struct Settings {
     pub reply_timeout: Duration,
     /// Goal-to-reached tolerance, m.
     pub reach_tolerance_m: f32,
+    /// S0 commanded-to-reached orientation tolerance, rad.
+    pub orientation_tolerance_rad: f64,
+    /// S0 motion settings, validated.
+    pub motion: MotionConfig,
 }
 
 /// A configuration value that cannot be used.
@@ -84,6 +113,9 @@ pub enum ConfigError {
         /// Why.
         source: EnvelopeError,
     },
+    /// The S0 motion settings are unusable.
+    #[error("`motion.{}`: {}", .0.field, .0.problem)]
+    Motion(MotionConfigError),
     /// A duration or tolerance is not positive.
     #[error("`{field}` = {value} must be a positive number")]
     NotPositive {
@@ -135,12 +167,23 @@ impl Config {
                 value: f64::from(tol),
             });
         }
+        let deg = self.orientation_tolerance_deg;
+        if !(deg.is_finite() && deg > 0.0) {
+            return Err(ConfigError::NotPositive {
+                field: "orientation_tolerance_deg",
+                value: deg,
+            });
+        }
+        self.motion.validate().map_err(ConfigError::Motion)?;
         Ok(Settings {
+            mode: self.mode,
             backend: self.backend,
             planner,
             connect_timeout: seconds("connect_timeout_s", self.connect_timeout_s)?,
             reply_timeout: seconds("reply_timeout_s", self.reply_timeout_s)?,
             reach_tolerance_m: tol,
+            orientation_tolerance_rad: deg.to_radians(),
+            motion: self.motion.clone(),
         })
     }
 }
@@ -152,7 +195,17 @@ mod tests {
     #[test]
     fn defaults_validate_and_json_is_strict() {
         let s = Config::default().validate().unwrap();
-        assert_eq!(s.backend, Backend::Sim);
+        assert_eq!((s.mode, s.backend), (Mode::Coin, Backend::Sim));
+        assert_eq!(s.motion, MotionConfig::default());
+        let c: Config = serde_json::from_str(
+            r#"{"mode":"graspability","motion":{"lift_height_m":0.1},"reply_timeout_s":5}"#,
+        )
+        .unwrap();
+        assert_eq!((c.mode, c.motion.lift_height_m), (Mode::Graspability, 0.1));
+        assert!(serde_json::from_str::<Config>(r#"{"mode":"s0"}"#).is_err());
+        // What the orchestrator writes (every field) reads back the same.
+        let all = serde_json::to_string(&c).unwrap();
+        assert_eq!(serde_json::from_str::<Config>(&all).unwrap(), c);
         assert_eq!(s.reply_timeout, Duration::from_secs(10));
         let c: Config = serde_json::from_str(
             r#"{"backend":"sim","envelope":{"x":[0.2,0.7]},"reply_timeout_s":2.5}"#,
@@ -186,5 +239,10 @@ mod tests {
         assert!(bad(|c| c.reply_timeout_s = 0.0).contains("reply_timeout_s"));
         assert!(bad(|c| c.connect_timeout_s = f64::NAN).contains("connect_timeout_s"));
         assert!(bad(|c| c.reach_tolerance_m = -1.0).contains("reach_tolerance_m"));
+        assert!(bad(|c| c.orientation_tolerance_deg = 0.0).contains("orientation_tolerance_deg"));
+        assert_eq!(
+            bad(|c| c.motion.lift_height_m = 0.0),
+            "`motion.lift_height_m`: 0 must be a positive number"
+        );
     }
 }

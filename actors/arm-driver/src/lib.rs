@@ -7,8 +7,12 @@
 //! an action (approach ω, slide |R_v|; SPEC §3) into a checked [`Plan`] of pre-grasp, grasp,
 //! lift, retreat and home, and [`joint_trajectory`] times it within the joint and tool speeds.
 //!
-//! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`], the S0 motions — is
-//! tested without IPC; [`run`] wires it to iceoryx2.
+//! In `graspability` mode ([`Mode`]) the actor serves S0's trial steps instead ([`S0Driver`]):
+//! Reach plans the trial and moves to the grasp, Lift lifts it, Home retreats and goes home,
+//! each planned step one motion of the simulator's tool ([`SimTool`]).
+//!
+//! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`], the S0 motions,
+//! [`S0Driver`] — is tested without IPC; [`run`] wires it to iceoryx2.
 
 #![warn(missing_docs)]
 
@@ -23,6 +27,9 @@ pub mod grasp_plan;
 pub mod motion_config;
 pub mod motion_error;
 pub mod planner;
+pub mod s0_backend;
+pub mod s0_driver;
+pub mod s0_sim;
 pub mod segment;
 pub mod sim;
 pub mod trajectory;
@@ -30,11 +37,14 @@ pub mod workspace;
 
 pub use actor::run;
 pub use backend::{ArmBackend, BackendFault};
-pub use config::{Backend, Config, ConfigError, Settings};
+pub use config::{Backend, Config, ConfigError, Mode, Settings};
 pub use driver::Driver;
 pub use envelope::{Envelope, EnvelopeError};
 pub use geometry::RigGeometry;
 pub use planner::{GoalError, Planner, Poses};
+pub use s0_backend::{ToolBackend, ToolMove, ToolState};
+pub use s0_driver::{S0Driver, S0Refusal};
+pub use s0_sim::SimTool;
 pub use sim::SimArm;
 
 pub use approach::{Approach, GraspAction, PairError, PairGoal};

@@ -42,7 +42,8 @@ impl<'a> SimArm<'a> {
     }
 }
 
-fn fault(e: RuntimeError) -> BackendFault {
+/// A transport error as the backend fault it means.
+pub(crate) fn fault(e: RuntimeError) -> BackendFault {
     match e {
         RuntimeError::NoReply { waited, .. } => BackendFault::NoReply { waited },
         RuntimeError::PeerMissing { service, .. } => BackendFault::NotListening(service),

@@ -51,6 +51,29 @@ pub enum BackendFault {
     Transport(String),
 }
 
+/// Present position and load of one servo (the Cyton gripper's), and the device's clock.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ServoReading {
+    /// Present position, counts.
+    pub position: u16,
+    /// Present load, raw Dynamixel value (0–1023 CCW, 1024–2047 CW).
+    pub load: u16,
+    /// The device's clock, ns: simulated time on a sim rig, monotonic time on a real one.
+    pub device_time_ns: u64,
+}
+
+/// A servo bus with the Cyton gripper's one servo on it (S0).
+pub trait ServoBackend {
+    /// Reads the servo's present position and load.
+    fn read(&mut self) -> Result<ServoReading, BackendFault>;
+
+    /// Writes the servo's goal position and returns its reading once the motion took effect.
+    fn write_goal(&mut self, goal: u16) -> Result<ServoReading, BackendFault>;
+
+    /// Tags the following bus traffic with the trace id of the command being served.
+    fn set_trace(&mut self, _trace_id: u64) {}
+}
+
 /// A servo bus with the two finger servos on it: the one seam between sim and hardware.
 pub trait GripperBackend {
     /// Reads present position and load of both fingers.

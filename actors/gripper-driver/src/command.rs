@@ -16,14 +16,24 @@ pub enum GripperRequest {
     Step(FingerAction),
     /// Report without moving.
     Query,
+    /// S0: close the Cyton gripper.
+    Close,
 }
 
 /// Why a command was rejected before touching the servos.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum CommandError {
     /// `op` is not a [`GripperOp`].
-    #[error("unknown gripper op {0} (expected 1 open, 2 step, 3 query)")]
+    #[error("unknown gripper op {0} (expected 1 open, 2 step, 3 query, 4 close)")]
     UnknownOp(u32),
+    /// [`GripperOp::Close`] sent to the S1 two-finger gripper.
+    #[error(
+        "close (op 4) is the S0 Cyton gripper's op; the S1 two-finger gripper closes by steps (op 2)"
+    )]
+    CloseOnTwoFinger,
+    /// [`GripperOp::Step`] sent to the Cyton gripper.
+    #[error("step (op 2) is an S1 two-finger action; the Cyton gripper takes open, close or query")]
+    StepOnCyton,
     /// `action` is not an S1 Table I action.
     #[error("unknown finger action {0} (S1 Table I has 0, 1, 2)")]
     UnknownAction(u32),
@@ -34,6 +44,7 @@ pub fn decode(cmd: &GripperCommand) -> Result<GripperRequest, CommandError> {
     match GripperOp::from_wire(cmd.op) {
         Some(GripperOp::Open) => Ok(GripperRequest::Open),
         Some(GripperOp::Query) => Ok(GripperRequest::Query),
+        Some(GripperOp::Close) => Ok(GripperRequest::Close),
         Some(GripperOp::Step) => FingerAction::from_index(cmd.action)
             .map(GripperRequest::Step)
             .ok_or(CommandError::UnknownAction(cmd.action)),
@@ -41,7 +52,7 @@ pub fn decode(cmd: &GripperCommand) -> Result<GripperRequest, CommandError> {
     }
 }
 
-/// The gripper driver's logic around one backend.
+/// The S1 two-finger gripper driver's logic around one backend.
 pub struct GripperService<B: GripperBackend> {
     fingers: Fingers,
     backend: B,
@@ -70,18 +81,17 @@ impl<B: GripperBackend> GripperService<B> {
 
     /// Serves one command and builds its status. Never panics on peer input: a malformed command
     /// is `Rejected`, a backend failure `Fault`, each with a reason (and the last known state).
+    /// [`GripperOp::Close`] is S0's and rejected: S1 closes by steps.
     pub fn handle(&mut self, cmd: &GripperCommand) -> GripperStatus {
         let _span = tracing::debug_span!("gripper_cmd", trace = cmd.header.trace_id).entered();
         let request = match decode(cmd) {
             Ok(r) => r,
-            Err(e) => {
-                tracing::warn!("gripper command {} rejected: {e}", cmd.header.seq);
-                return self.status(cmd, GripperOutcome::Rejected, [false; 2], &e.to_string());
-            }
+            Err(e) => return self.reject(cmd, e),
         };
         self.backend.set_trace(cmd.header.trace_id);
         let mut clamped = [false; 2];
         let result = match request {
+            GripperRequest::Close => return self.reject(cmd, CommandError::CloseOnTwoFinger),
             GripperRequest::Query => self.backend.read(),
             GripperRequest::Open => self.backend.write_goals(self.fingers.open_goals()),
             GripperRequest::Step(action) => self.backend.read().and_then(|now| {
@@ -106,6 +116,11 @@ impl<B: GripperBackend> GripperService<B> {
                 self.status(cmd, GripperOutcome::Fault, [false; 2], &e.to_string())
             }
         }
+    }
+
+    fn reject(&self, cmd: &GripperCommand, e: CommandError) -> GripperStatus {
+        tracing::warn!("gripper command {} rejected: {e}", cmd.header.seq);
+        self.status(cmd, GripperOutcome::Rejected, [false; 2], &e.to_string())
     }
 
     fn status(
@@ -243,6 +258,21 @@ mod tests {
             decode(&cmd(0, 2, 1)),
             Ok(GripperRequest::Step(FingerAction::CloseFinger2))
         );
+        // S0's close is not a two-finger command.
+        let st = s.handle(&cmd(11, GripperOp::Close as u32, 0));
+        assert_eq!(
+            GripperOutcome::from_wire(st.outcome),
+            Some(GripperOutcome::Rejected)
+        );
+        assert!(
+            st.reason
+                .as_str()
+                .starts_with("close (op 4) is the S0 Cyton"),
+            "{:?}",
+            st.reason
+        );
+        assert_eq!(st.header.seq, 11);
+        assert!(s.backend_mut().writes.is_empty());
     }
 
     #[test]

@@ -6,10 +6,24 @@ use serde::{Deserialize, Serialize};
 
 use crate::{BackendKind, FingerCalibration, Fingers, STEP_COUNTS, STEPS};
 
+/// Which gripper the driver serves.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum GripperModel {
+    /// S1's under-actuated two-finger gripper: open, Table I steps, query.
+    #[default]
+    TwoFinger,
+    /// S0's Cyton Veta gripper on servo `cyton::GRIPPER_SERVO_ID`: open, close, query. The
+    /// two-finger fields (`fingers`, `servo_ids`, `step_counts`) are not used.
+    Cyton,
+}
+
 /// Configuration of the gripper driver (JSON from `--config`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
+    /// The gripper: S1 `two-finger` or S0 `cyton`.
+    pub model: GripperModel,
     /// Which backend drives the servos (`"sim"`).
     pub backend: BackendKind,
     /// Calibration of finger 1 (the nail finger) and finger 2 (S1 Table II).
@@ -27,6 +41,7 @@ pub struct Config {
 impl Default for Config {
     fn default() -> Self {
         Self {
+            model: GripperModel::TwoFinger,
             backend: BackendKind::Sim,
             fingers: [FingerCalibration::FINGER1, FingerCalibration::FINGER2],
             servo_ids: [1, 2],
@@ -146,6 +161,14 @@ mod tests {
             .expect("valid config parses");
         assert_eq!(parsed.servo_ids, [3, 4]);
         assert_eq!(parsed.fingers, c.fingers);
+        assert_eq!(parsed.model, GripperModel::TwoFinger);
+        let cyton: Config = serde_json::from_str(r#"{"model":"cyton","reply_timeout_s":5}"#)
+            .expect("the S0 config parses");
+        assert_eq!(cyton.model, GripperModel::Cyton);
+        assert_eq!(cyton.validate(), Ok(()));
+        assert!(serde_json::from_str::<Config>(r#"{"model":"three-finger"}"#).is_err());
+        let all = serde_json::to_string(&cyton).expect("serializes");
+        assert_eq!(serde_json::from_str::<Config>(&all).ok(), Some(cyton));
     }
 
     #[test]

@@ -1,4 +1,5 @@
-//! temper-gripper-driver: the finger steps, limits and loads of S1's under-actuated gripper.
+//! temper-gripper-driver: the finger steps, limits and loads of S1's under-actuated gripper,
+//! and S0's Cyton gripper (open, close).
 //!
 //! The driver turns S1 Table I actions into Dynamixel goal positions (S1 Table II counts) and
 //! reports the S1 state of each finger: its step index `i_k = (open_k − pos_k)/50 ∈ 0..=24`,
@@ -7,8 +8,11 @@
 //!
 //! - [`Fingers`] and [`FingerCalibration`]: the pure state encoding and [`Fingers::plan_step`].
 //! - [`GripperService`]: one command in, one status out, around any [`GripperBackend`].
-//! - [`SimBackend`]: the simulator's servo bus over iceoryx2 (a Dynamixel backend comes later).
-//! - [`run`]: the actor serving `gripper/command` → `gripper/status`.
+//! - [`CytonGripper`]: S0's model, the Cyton Veta's one gripper servo: open, close, query.
+//! - [`SimBackend`], [`SimCytonBackend`]: the simulator's servo bus over iceoryx2 (a Dynamixel
+//!   backend comes later).
+//! - [`run`]: the actor serving `gripper/command` → `gripper/status` with the configured
+//!   [`GripperModel`].
 
 #![warn(missing_docs)]
 
@@ -16,14 +20,18 @@ mod backend;
 mod calibration;
 mod command;
 mod config;
+mod cyton_gripper;
 mod plan;
 mod serve;
 mod sim_backend;
 
-pub use backend::{BackendFault, BackendKind, FingerReadings, GripperBackend};
+pub use backend::{
+    BackendFault, BackendKind, FingerReadings, GripperBackend, ServoBackend, ServoReading,
+};
 pub use calibration::{FingerCalibration, Fingers, STEP_COUNTS, STEPS, load_magnitude};
 pub use command::{CommandError, GripperRequest, GripperService, decode};
-pub use config::{Config, ConfigError};
+pub use config::{Config, ConfigError, GripperModel};
+pub use cyton_gripper::{CytonGripper, CytonRequest, decode_cyton};
 pub use plan::StepPlan;
 pub use serve::run;
-pub use sim_backend::{SimBackend, readings_from};
+pub use sim_backend::{SimBackend, SimCytonBackend, reading_from, readings_from};

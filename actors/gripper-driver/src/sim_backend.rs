@@ -1,32 +1,31 @@
-//! The `sim` backend: the simulator's gripper servo bus over iceoryx2.
+//! The `sim` backends: the simulator's gripper servo bus over iceoryx2, with S1's two finger
+//! servos or the Cyton gripper's one.
 
 use std::time::Duration;
 
 use temper_protocol::Header;
+use temper_protocol::cyton;
 use temper_protocol::servo::{
     GripperBusStateTopic, GripperBusWriteTopic, MAX_SERVOS, ServoBusState, ServoBusWrite,
 };
 use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
 use temper_runtime::{Actor, RuntimeError};
 
-use crate::{BackendFault, FingerReadings, GripperBackend};
+use crate::{BackendFault, FingerReadings, GripperBackend, ServoBackend, ServoReading};
 
-/// The simulator's servo bus, addressed like a Dynamixel bus (sync-write goals, read state).
-pub struct SimBackend<'a> {
+/// The simulator's servo bus of the actor's rig: one request, one matching reply.
+struct SimBus<'a> {
     actor: &'a Actor,
     tx: Sender<GripperBusWriteTopic>,
     rx: Receiver<GripperBusStateTopic>,
-    ids: [u8; 2],
     reply_timeout: Duration,
     seq: u64,
     trace_id: u64,
 }
 
-impl<'a> SimBackend<'a> {
-    /// Connects to the simulator's bus of the actor's rig, waiting up to `connect_timeout`.
-    pub fn connect(
+impl<'a> SimBus<'a> {
+    fn connect(
         actor: &'a Actor,
-        ids: [u8; 2],
         connect_timeout: Duration,
         reply_timeout: Duration,
     ) -> Result<Self, RuntimeError> {
@@ -39,36 +38,91 @@ impl<'a> SimBackend<'a> {
             actor,
             tx,
             rx,
-            ids,
             reply_timeout,
             seq: 0,
             trace_id: 0,
         })
     }
 
-    fn exchange(&mut self, goals: Option<[u16; 2]>) -> Result<FingerReadings, BackendFault> {
+    /// Reads the servos `ids`, or writes `goals` (one per id) to them, and waits for the reply.
+    fn exchange<const N: usize>(
+        &mut self,
+        ids: &[u8; N],
+        goals: Option<&[u16; N]>,
+    ) -> Result<ServoBusState, BackendFault> {
         self.seq += 1;
         let seq = self.seq;
         let mut msg = ServoBusWrite {
             header: Header::new(seq, self.trace_id),
-            count: 2,
+            count: N as u8,
             write: u8::from(goals.is_some()),
             ids: [0; MAX_SERVOS],
             goal_position: [0; MAX_SERVOS],
         };
-        msg.ids[..2].copy_from_slice(&self.ids);
+        msg.ids[..N].copy_from_slice(ids);
         if let Some(g) = goals {
-            msg.goal_position[..2].copy_from_slice(&g);
+            msg.goal_position[..N].copy_from_slice(g);
         }
         self.tx.request(msg).map_err(transport)?;
-        let reply = self
-            .rx
+        self.rx
             .recv_reply(self.actor, seq, self.reply_timeout, SpinBudget::default())
             .map_err(|e| match e {
                 RuntimeError::NoReply { seq, waited, .. } => BackendFault::Timeout { seq, waited },
                 other => transport(other),
-            })?;
+            })
+    }
+}
+
+/// The simulator's servo bus with S1's two finger servos, addressed like a Dynamixel bus
+/// (sync-write goals, read state).
+pub struct SimBackend<'a> {
+    bus: SimBus<'a>,
+    ids: [u8; 2],
+}
+
+impl<'a> SimBackend<'a> {
+    /// Connects to the simulator's bus of the actor's rig, waiting up to `connect_timeout`.
+    pub fn connect(
+        actor: &'a Actor,
+        ids: [u8; 2],
+        connect_timeout: Duration,
+        reply_timeout: Duration,
+    ) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            bus: SimBus::connect(actor, connect_timeout, reply_timeout)?,
+            ids,
+        })
+    }
+
+    fn exchange(&mut self, goals: Option<[u16; 2]>) -> Result<FingerReadings, BackendFault> {
+        let reply = self.bus.exchange(&self.ids, goals.as_ref())?;
         readings_from(&reply, self.ids)
+    }
+}
+
+/// The simulator's servo bus with the Cyton gripper's one servo
+/// ([`temper_protocol::cyton::GRIPPER_SERVO_ID`]).
+pub struct SimCytonBackend<'a> {
+    bus: SimBus<'a>,
+    id: u8,
+}
+
+impl<'a> SimCytonBackend<'a> {
+    /// Connects to the simulator's bus of the actor's rig, waiting up to `connect_timeout`.
+    pub fn connect(
+        actor: &'a Actor,
+        connect_timeout: Duration,
+        reply_timeout: Duration,
+    ) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            bus: SimBus::connect(actor, connect_timeout, reply_timeout)?,
+            id: cyton::GRIPPER_SERVO_ID,
+        })
+    }
+
+    fn exchange(&mut self, goal: Option<u16>) -> Result<ServoReading, BackendFault> {
+        let reply = self.bus.exchange(&[self.id], goal.map(|g| [g]).as_ref())?;
+        reading_from(&reply, self.id)
     }
 }
 
@@ -99,6 +153,27 @@ pub fn readings_from(reply: &ServoBusState, ids: [u8; 2]) -> Result<FingerReadin
     })
 }
 
+/// Checks a bus reply for the one addressed servo `id` and turns it into its reading.
+pub fn reading_from(reply: &ServoBusState, id: u8) -> Result<ServoReading, BackendFault> {
+    if reply.count != 1 {
+        return Err(BackendFault::BadReply(format!(
+            "expected 1 servo, the reply has {}",
+            reply.count
+        )));
+    }
+    if reply.error[0] != 0 {
+        return Err(BackendFault::ServoError {
+            id,
+            bits: reply.error[0],
+        });
+    }
+    Ok(ServoReading {
+        position: reply.position[0],
+        load: reply.load[0],
+        device_time_ns: reply.sim_time_ns,
+    })
+}
+
 impl GripperBackend for SimBackend<'_> {
     fn read(&mut self) -> Result<FingerReadings, BackendFault> {
         self.exchange(None)
@@ -109,7 +184,21 @@ impl GripperBackend for SimBackend<'_> {
     }
 
     fn set_trace(&mut self, trace_id: u64) {
-        self.trace_id = trace_id;
+        self.bus.trace_id = trace_id;
+    }
+}
+
+impl ServoBackend for SimCytonBackend<'_> {
+    fn read(&mut self) -> Result<ServoReading, BackendFault> {
+        self.exchange(None)
+    }
+
+    fn write_goal(&mut self, goal: u16) -> Result<ServoReading, BackendFault> {
+        self.exchange(Some(goal))
+    }
+
+    fn set_trace(&mut self, trace_id: u64) {
+        self.bus.trace_id = trace_id;
     }
 }
 
@@ -146,5 +235,18 @@ mod tests {
             readings_from(&reply(0, [0, 0]), [1, 2]),
             Err(BackendFault::BadReply(_))
         ));
+        // The Cyton's one servo.
+        let r = reading_from(&reply(1, [0, 0]), 7).expect("a good reply");
+        assert_eq!((r.position, r.load, r.device_time_ns), (1500, 0, 42));
+        assert_eq!(
+            reading_from(&reply(1, [0x20, 0]), 7),
+            Err(BackendFault::ServoError { id: 7, bits: 0x20 })
+        );
+        assert_eq!(
+            reading_from(&reply(2, [0, 0]), 7),
+            Err(BackendFault::BadReply(
+                "expected 1 servo, the reply has 2".into()
+            ))
+        );
     }
 }
