@@ -13,7 +13,7 @@ pub const ERR_RANGE: u8 = 0x08;
 pub const ERR_INSTRUCTION: u8 = 0x40;
 
 /// Largest goal position an MX-28 accepts.
-const MAX_GOAL: u16 = 4095;
+pub(crate) const MAX_GOAL: u16 = 4095;
 
 /// Serves one servo-bus message: writes the goals of the addressed fingers (when `write` is 1)
 /// and reports their state after the motion. Bad ids, goals or counts set error bits instead

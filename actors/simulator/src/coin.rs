@@ -59,7 +59,7 @@ impl Coin {
 }
 
 /// The contact index `i_c = 24 − round(d / contact_mm_per_step) + jitter`, within `1..=24`:
-/// the fingertips sweep in from the open pose, so a wider coin meets them earlier ([I] SPEC §4).
+/// the fingertips sweep in from the open pose, so a wider coin meets them earlier (\[I\] SPEC §4).
 pub fn contact_index(cfg: &CoinConfig, diameter_mm: f64, jitter: i32) -> u8 {
     let reach = (diameter_mm / cfg.contact_mm_per_step).round() as i32;
     (i32::from(STEPS) - reach + jitter).clamp(1, i32::from(STEPS)) as u8

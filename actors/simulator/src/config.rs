@@ -1,6 +1,8 @@
-//! The simulator's configuration: every [I] number of the coin world, with its default.
+//! The simulator's configuration: every \[I\] number of the coin world and the S0 rig, with its
+//! default.
 
 use serde::{Deserialize, Serialize};
+use temper_protocol::cyton;
 
 /// Steps of finger travel (S1: 25 positions per finger, 0..=24).
 pub const STEPS: u8 = 24;
@@ -21,6 +23,8 @@ pub struct Config {
     pub realtime: bool,
     /// How S0 objects are presented for a trial.
     pub present: crate::s0::PresentConfig,
+    /// The S0 rig: the arm's home, the Cyton gripper's servo, the grasp model.
+    pub s0_rig: crate::s0::RigConfig,
 }
 
 /// One finger servo's travel and loads, raw Dynamixel counts (S1 Table II).
@@ -214,6 +218,13 @@ impl Config {
         check(g.servo_ids[0] != g.servo_ids[1], || {
             format!("`gripper.servo_ids` must differ, are {:?}", g.servo_ids)
         })?;
+        check(!g.servo_ids.contains(&cyton::GRIPPER_SERVO_ID), || {
+            format!(
+                "`gripper.servo_ids` {:?} must not use {}: the S0 Cyton gripper answers there",
+                g.servo_ids,
+                cyton::GRIPPER_SERVO_ID
+            )
+        })?;
         let step = u32::from(g.step_counts);
         for (k, f) in g.fingers.iter().enumerate() {
             check(f.open > f.closed && step > 0, || {
@@ -273,6 +284,9 @@ impl Config {
             s.mode == SmartCameraMode::OnRequest || s.send_to.is_some(),
             || "`smart_camera.send_to` is required in cycle mode".into(),
         )?;
+        if let Some(p) = self.s0_rig.problem() {
+            return Err(ConfigError(p));
+        }
         Ok(())
     }
 }
@@ -311,5 +325,11 @@ mod tests {
         c = Config::default();
         c.arm.speed_m_s = 0.0;
         assert!(c.validate().unwrap_err().0.contains("arm.speed_m_s"));
+        c = Config::default();
+        c.gripper.servo_ids = [1, 7];
+        assert!(c.validate().unwrap_err().0.contains("S0 Cyton gripper"));
+        c = Config::default();
+        c.s0_rig.holding_load = 0;
+        assert!(c.validate().unwrap_err().0.contains("s0_rig.holding_load"));
     }
 }

@@ -1,11 +1,15 @@
 //! temper-simulator: the physics of one simulated rig: the S1 coin world, and (module [`s0`])
 //! the S0 world of S0's V-REP stand-in: table, objects, grasp physics and the depth renderer.
 //!
-//! A pure [`World`] (coin, two finger servos, the arm's tool, a simulated clock) and [`run`],
-//! the actor that serves it: scene resets, the gripper's servo bus and the arm's sim link over
-//! iceoryx2, and a UDP [`SmartCamera`] that answers like S1's camera.
+//! A pure [`World`] (coin, two finger servos, the arm's tool, a simulated clock), a pure S0
+//! trial state [`s0::RigState`] (the presented object, the Cyton's tool and gripper, the grasp
+//! RNG), and [`run`], the actor that serves them: scene and object resets, the gripper's servo
+//! bus (S1's fingers, and the Cyton gripper on servo 7), the arm's sim links (S1 moves, S0 tool
+//! poses) and the world state over iceoryx2, and a UDP [`SmartCamera`] that answers like S1's
+//! camera. The message-level S0 handlers are [`serve_object_reset`], [`serve_tool`],
+//! [`serve_rig_bus`] and [`serve_world`].
 //!
-//! # Coin physics: our reading of SPEC §4 ([I], every number a [`CoinConfig`] field)
+//! # Coin physics: our reading of SPEC §4 (\[I\], every number a [`CoinConfig`] field)
 //!
 //! - **Scene.** [`World::reset`] seeds one `ChaCha8Rng` with the episode seed and draws, in this
 //!   order, the coin's centre (uniform in ±60 mm around the camera origin), its diameter
@@ -47,6 +51,7 @@ mod coin;
 mod config;
 mod finger;
 pub mod s0;
+mod s0_link;
 mod serve;
 mod smart_camera;
 mod world;
@@ -58,6 +63,9 @@ pub use config::{
     SmartCameraConfig, SmartCameraMode,
 };
 pub use finger::Finger;
+pub use s0_link::{
+    ToolCommandError, serve_object_reset, serve_rig_bus, serve_tool, serve_world, tool_move,
+};
 pub use serve::run;
 pub use smart_camera::{SmartCamera, SmartCameraError};
 pub use world::{Motion, World, WorldError};

@@ -6,21 +6,22 @@ use std::time::{Duration, Instant};
 use anyhow::Context;
 use temper_protocol::arm::{SimArmCommandTopic, SimArmStateTopic};
 use temper_protocol::control::ActorKind;
-use temper_protocol::s0_scene::{
-    ObjectResetTopic, WorldRequestTopic, WorldState, WorldStateTopic, pose_to_wire,
-};
-use temper_protocol::s0_world::ObjectKind;
+use temper_protocol::s0_scene::{ObjectResetTopic, WorldRequestTopic, WorldStateTopic};
+use temper_protocol::s0_trial::{SimToolCommandTopic, SimToolStateTopic};
 use temper_protocol::scene::{SceneReady, SceneReadyTopic, SceneResetTopic};
 use temper_protocol::servo::{GripperBusStateTopic, GripperBusWriteTopic};
 use temper_runtime::channel::{Receiver, Role, Sender};
 use temper_runtime::{Actor, ActorArgs, Flow};
 
-use crate::bus::{serve_arm, serve_gripper_bus};
+use crate::bus::serve_arm;
+use crate::s0::RigState;
+use crate::s0_link::{serve_object_reset, serve_rig_bus, serve_tool, serve_world};
 use crate::world::Motion;
 use crate::{Config, SmartCamera, World};
 
-/// Runs the simulator of one rig: serves scene resets, the gripper's servo bus and the arm's
-/// sim link over iceoryx2, and the smart camera over UDP, until shutdown.
+/// Runs the simulator of one rig: serves scene resets (S1 coin and S0 object), the gripper's
+/// servo bus (S1 fingers and the S0 Cyton gripper), the arm's sim links (S1 moves and the S0
+/// tool) and the world state over iceoryx2, and the smart camera over UDP, until shutdown.
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: Config = args.parse_config()?;
     cfg.validate()?;
@@ -44,47 +45,29 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let object_rx = Receiver::<ObjectResetTopic>::open(&actor, Role::Serve)?;
     let world_rx = Receiver::<WorldRequestTopic>::open(&actor, Role::Serve)?;
     let world_tx = Sender::<WorldStateTopic>::open(&actor, Role::Serve)?;
+    let tool_rx = Receiver::<SimToolCommandTopic>::open(&actor, Role::Serve)?;
+    let tool_tx = Sender::<SimToolStateTopic>::open(&actor, Role::Serve)?;
     let servo_ids = cfg.gripper.servo_ids;
-    // The S0 object on the table and its pose (world frame), once one was presented.
-    let mut s0_object: Option<(ObjectKind, nalgebra::Isometry3<f64>)> = None;
+    // The S0 trial: only this loop touches it (the smart camera sees the S1 world alone).
+    let mut rig = RigState::new(&cfg.s0_rig, &cfg.present).context("S0 object shapes")?;
 
     let result = actor.serve(
-        &[&scene_rx, &bus_rx, &arm_rx, &object_rx, &world_rx],
+        &[&scene_rx, &bus_rx, &arm_rx, &object_rx, &world_rx, &tool_rx],
         || {
             while let Some(req) = object_rx.try_recv()? {
                 let _s = tracing::debug_span!("object", trace = req.header.trace_id).entered();
-                match ObjectKind::from_wire(req.object) {
-                    Some(kind) => {
-                        let pose = crate::s0::presented(&cfg.present, req.trial_seed);
-                        tracing::debug!(?kind, seed = req.trial_seed, "object presented");
-                        s0_object = Some((kind, pose));
-                    }
-                    None => {
-                        tracing::warn!(
-                            "object reset with unknown object {}: the table is cleared",
-                            req.object
-                        );
-                        s0_object = None;
-                    }
-                }
-                let sim_time_ns = lock(&world)?.sim_time_ns();
-                scene_tx.send(SceneReady {
-                    header: req.header.reply(),
-                    sim_time_ns,
-                })?;
+                let ready = serve_object_reset(&*lock(&world)?, &mut rig, &req);
+                scene_tx.send(ready)?;
             }
             while let Some(req) = world_rx.try_recv()? {
-                let sim_time_ns = lock(&world)?.sim_time_ns();
-                let (object, pose) = match s0_object {
-                    Some((kind, pose)) => (kind.to_wire(), pose_to_wire(&pose)),
-                    None => (0, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0]),
-                };
-                world_tx.send(WorldState {
-                    header: req.header.reply(),
-                    object,
-                    pose,
-                    sim_time_ns,
-                })?;
+                let state = serve_world(&*lock(&world)?, &rig, &req);
+                world_tx.send(state)?;
+            }
+            while let Some(req) = tool_rx.try_recv()? {
+                let _s = tracing::debug_span!("tool", trace = req.header.trace_id).entered();
+                let (state, motion) = serve_tool(&mut *lock(&world)?, &mut rig, &req);
+                pace(&actor, cfg.realtime, motion.duration);
+                tool_tx.send(state)?;
             }
             while let Some(req) = scene_rx.try_recv()? {
                 let _s = tracing::debug_span!("scene", trace = req.header.trace_id).entered();
@@ -100,7 +83,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             }
             while let Some(req) = bus_rx.try_recv()? {
                 let _s = tracing::debug_span!("gripper_bus", trace = req.header.trace_id).entered();
-                let (state, motion) = serve_gripper_bus(&mut *lock(&world)?, servo_ids, &req);
+                let (state, motion) = serve_rig_bus(&mut *lock(&world)?, &mut rig, servo_ids, &req);
                 report(&motion);
                 pace(&actor, cfg.realtime, motion.duration);
                 bus_tx.send(state)?;

@@ -122,6 +122,12 @@ impl World {
         Ok(self.advance(secs, extraction))
     }
 
+    /// Lets `seconds` of simulated time pass (an S0 arm or gripper motion); a non-finite or
+    /// negative duration passes none.
+    pub fn elapse(&mut self, seconds: f64) -> Motion {
+        self.advance(seconds, None)
+    }
+
     fn advance(&mut self, secs: f64, extraction: Option<Extraction>) -> Motion {
         let ns = nanos(secs);
         self.sim_time_ns = self.sim_time_ns.saturating_add(ns);

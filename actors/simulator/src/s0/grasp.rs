@@ -150,6 +150,9 @@ pub struct GraspOutcome {
     pub displacement_m: Vector3<f64>,
     /// The object's pose afterwards (object frame → world).
     pub new_pose: Isometry3<f64>,
+    /// Where the pads stopped closing: the object's width along the closing line when it was
+    /// lifted, 0 otherwise (the fingers closed on nothing), m.
+    pub grip_width_m: f64,
 }
 
 /// The tool pose the arm actually reaches: planned pose with the trial's errors (step 1).
@@ -188,6 +191,7 @@ pub fn simulate_grasp(
         motion,
         displacement_m: obj.com() - start,
         new_pose: obj.pose,
+        grip_width_m: 0.0,
     };
     let mut motion = ObjectMotion::Still;
     // Step 2: the table stops the fingertips.
@@ -242,6 +246,10 @@ pub fn simulate_grasp(
     let Some(mut contacts) = line_contacts(&obj, &tool) else {
         return end(&obj, GraspReason::Miss, motion);
     };
+    if !between_pads(&contacts, &tool, cfg.approach_opening_m) {
+        // The line meets the object beyond the open pads (a tool far from it): they close on air.
+        return end(&obj, GraspReason::Miss, motion);
+    }
     if contacts.width() > GRIPPER.max_aperture_m {
         return end(&obj, GraspReason::TooWide(contacts.width()), motion);
     }
@@ -316,5 +324,22 @@ pub fn simulate_grasp(
     if !holds_weight(&contacts, mu, cfg.grip_force_n, obj.body.spec.mass_kg) {
         return end(&obj, GraspReason::Dropped, motion);
     }
-    end(&obj, GraspReason::Lifted, motion)
+    GraspOutcome {
+        grip_width_m: contacts.width(),
+        ..end(&obj, GraspReason::Lifted, motion)
+    }
+}
+
+/// Whether some of the object's chord on the closing line lies between the open pads.
+fn between_pads(
+    contacts: &super::contact::LineContacts,
+    tool: &Isometry3<f64>,
+    opening: f64,
+) -> bool {
+    let along = |k: usize| {
+        (contacts.points[k] - tool.translation.vector)
+            .coords
+            .dot(&contacts.squeeze[0])
+    };
+    along(0) <= opening / 2.0 && along(1) >= -opening / 2.0
 }

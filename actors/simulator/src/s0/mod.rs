@@ -1,5 +1,6 @@
 //! The S0 rig's world (SPEC §1–3): the table and one of the three objects as parry solids, a
-//! physically motivated grasp model, and a ray-cast depth renderer of the Xtion. Pure: no IPC.
+//! physically motivated grasp model, a ray-cast depth renderer of the Xtion, and one trial's
+//! state on the rig ([`RigState`]: object, tool, gripper, grasp RNG). Pure: no IPC.
 //!
 //! parry3d is used only through [`parry_glue`]; every public API speaks nalgebra f64.
 //!
@@ -33,6 +34,8 @@ pub mod parry_glue;
 pub mod present;
 pub mod push;
 pub mod render;
+pub mod rig_config;
+pub mod rig_state;
 pub mod scene;
 pub mod topple;
 
@@ -45,6 +48,8 @@ pub use push::ObjectMotion;
 pub use render::{
     Frame, LABEL_NONE, LABEL_OBJECT0, LABEL_TABLE, RenderConfig, render, render_into,
 };
+pub use rig_config::RigConfig;
+pub use rig_state::{GripperEvent, GripperMotion, RigState};
 pub use scene::{
     Bodies, FingerPads, ObjectBody, SceneObject, TABLE, Table, presented_pose, upright_pose,
 };

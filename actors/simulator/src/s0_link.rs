@@ -1,0 +1,218 @@
+//! The S0 rig's links, as messages (DESIGN "One S0 trial"): object resets, the arm sim
+//! backend's tool link, the Cyton gripper's servo on the gripper bus (next to S1's finger
+//! servos), and the world state the camera renders. The trial's state is [`RigState`]'s; the
+//! clock is the [`World`]'s, one per rig.
+
+use std::time::Duration;
+
+use nalgebra::Isometry3;
+use temper_protocol::cyton::GRIPPER_SERVO_ID;
+use temper_protocol::s0_scene::{
+    ObjectReset, WorldRequest, WorldState, pose_from_wire, pose_to_wire,
+};
+use temper_protocol::s0_trial::{S0Step, SimToolCommand, SimToolState};
+use temper_protocol::s0_world::ObjectKind;
+use temper_protocol::scene::SceneReady;
+use temper_protocol::servo::{MAX_SERVOS, ServoBusState, ServoBusWrite};
+
+use crate::bus::{ERR_INSTRUCTION, ERR_RANGE, MAX_GOAL, serve_gripper_bus};
+use crate::s0::{Approach, GripperEvent, RigState};
+use crate::world::{Motion, World};
+
+/// A tool command the simulator does not carry out.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum ToolCommandError {
+    /// The pose has a NaN or infinite value, or a quaternion not of unit norm.
+    #[error("tool pose {0:?} is not finite or its quaternion is not of unit norm")]
+    BadPose([f64; 7]),
+    /// The step is none of the S0 steps.
+    #[error("step {0} is not an S0 step (1 Reach, 2 Lift, 3 Home)")]
+    UnknownStep(u32),
+    /// A Reach's approach is neither top-down nor side.
+    #[error("approach {0} of a Reach is neither 0 (top-down) nor 1 (side)")]
+    UnknownApproach(u32),
+    /// The duration is negative, NaN or infinite.
+    #[error("duration {0} s is not a finite, non-negative number")]
+    BadDuration(f64),
+}
+
+/// The tool pose, the Reach's approach (`None` for the other steps) and the duration.
+type ToolMove = (Isometry3<f64>, Option<Approach>, f64);
+
+/// Decodes a tool command, or names what is wrong with it.
+pub fn tool_move(req: &SimToolCommand) -> Result<ToolMove, ToolCommandError> {
+    let pose = pose_from_wire(req.tool_pose).ok_or(ToolCommandError::BadPose(req.tool_pose))?;
+    let step = S0Step::from_wire(req.step).ok_or(ToolCommandError::UnknownStep(req.step))?;
+    let reach = match (step, req.approach) {
+        (S0Step::Reach, 0) => Some(Approach::TopDown),
+        (S0Step::Reach, 1) => Some(Approach::Side),
+        (S0Step::Reach, a) => return Err(ToolCommandError::UnknownApproach(a)),
+        _ => None,
+    };
+    if !(req.duration_s.is_finite() && req.duration_s >= 0.0) {
+        return Err(ToolCommandError::BadDuration(req.duration_s));
+    }
+    Ok((pose, reach, req.duration_s))
+}
+
+fn idle() -> Motion {
+    Motion {
+        duration: Duration::ZERO,
+        extraction: None,
+    }
+}
+
+/// Step 1: presents the object (an unknown one clears the table) and resets the rig.
+pub fn serve_object_reset(world: &World, rig: &mut RigState, req: &ObjectReset) -> SceneReady {
+    let kind = ObjectKind::from_wire(req.object);
+    if kind.is_none() {
+        tracing::warn!(
+            "object reset {} with unknown object {}: the table is cleared",
+            req.header.seq,
+            req.object
+        );
+    }
+    rig.reset(req.trial_seed, kind);
+    tracing::debug!(?kind, seed = req.trial_seed, "object presented");
+    SceneReady {
+        header: req.header.reply(),
+        sim_time_ns: world.sim_time_ns(),
+    }
+}
+
+/// The object and its current pose, held or not (0 and the identity when the table is empty).
+pub fn serve_world(world: &World, rig: &RigState, req: &WorldRequest) -> WorldState {
+    let (object, pose) = match rig.world() {
+        Some((kind, pose)) => (kind.to_wire(), pose_to_wire(&pose)),
+        None => (0, pose_to_wire(&Isometry3::identity())),
+    };
+    WorldState {
+        header: req.header.reply(),
+        object,
+        pose,
+        sim_time_ns: world.sim_time_ns(),
+    }
+}
+
+/// Steps 3, 5, 7: the tool moves to the command's pose and the clock advances by its duration.
+/// A malformed command is not carried out: a warning names the problem and the reply reports
+/// the tool where it still is (the state has no reason field).
+pub fn serve_tool(
+    world: &mut World,
+    rig: &mut RigState,
+    req: &SimToolCommand,
+) -> (SimToolState, Motion) {
+    let motion = match tool_move(req) {
+        Ok((pose, reach, duration_s)) => {
+            rig.tool_moved(pose, reach);
+            world.elapse(duration_s)
+        }
+        Err(e) => {
+            tracing::warn!("tool command {} not executed: {e}", req.header.seq);
+            idle()
+        }
+    };
+    let state = SimToolState {
+        header: req.header.reply(),
+        tool_pose: pose_to_wire(&rig.tool()),
+        holding: u32::from(rig.holding()),
+        sim_time_ns: world.sim_time_ns(),
+    };
+    (state, motion)
+}
+
+/// Serves one gripper-bus message: servo `cyton::GRIPPER_SERVO_ID` is the S0 rig's Cyton
+/// gripper (steps 4 and 7), every other id goes to the S1 fingers unchanged
+/// ([`serve_gripper_bus`]). Bad goals or instructions set error bits, as a Dynamixel would.
+pub fn serve_rig_bus(
+    world: &mut World,
+    rig: &mut RigState,
+    servo_ids: [u8; 2],
+    req: &ServoBusWrite,
+) -> (ServoBusState, Motion) {
+    let count = usize::from(req.count);
+    if count > MAX_SERVOS || !req.ids[..count].contains(&GRIPPER_SERVO_ID) {
+        return serve_gripper_bus(world, servo_ids, req);
+    }
+    // The S1 servos of the message, in order; `at[k]` is the message slot of sub-slot k.
+    let mut s1 = *req;
+    let mut at = [0; MAX_SERVOS];
+    let mut n = 0;
+    for i in (0..count).filter(|&i| req.ids[i] != GRIPPER_SERVO_ID) {
+        s1.ids[n] = req.ids[i];
+        s1.goal_position[n] = req.goal_position[i];
+        at[n] = i;
+        n += 1;
+    }
+    s1.count = n as u8;
+    let mut reply = ServoBusState {
+        header: req.header.reply(),
+        count: req.count,
+        error: [0; MAX_SERVOS],
+        position: [0; MAX_SERVOS],
+        load: [0; MAX_SERVOS],
+        sim_time_ns: 0,
+    };
+    let mut motion = idle();
+    if n > 0 {
+        let (sub, m) = serve_gripper_bus(world, servo_ids, &s1);
+        for (k, &i) in at[..n].iter().enumerate() {
+            reply.error[i] = sub.error[k];
+            reply.position[i] = sub.position[k];
+            reply.load[i] = sub.load[k];
+        }
+        motion = m;
+    }
+    for i in (0..count).filter(|&i| req.ids[i] == GRIPPER_SERVO_ID) {
+        let goal = req.goal_position[i];
+        match req.write {
+            0 => {}
+            1 if goal <= MAX_GOAL => {
+                let m = rig.gripper_written(goal);
+                log_gripper(req, &m.event);
+                motion.duration += world.elapse(m.duration_s).duration;
+            }
+            1 => reply.error[i] = ERR_RANGE,
+            _ => reply.error[i] = ERR_INSTRUCTION,
+        }
+        if reply.error[i] != 0 {
+            tracing::warn!(
+                "servo bus message {}: gripper servo {GRIPPER_SERVO_ID} write {} of goal {goal} refused (error {:#04x})",
+                req.header.seq,
+                req.write,
+                reply.error[i]
+            );
+        }
+    }
+    let (position, load) = rig.servo();
+    for i in (0..count).filter(|&i| req.ids[i] == GRIPPER_SERVO_ID) {
+        reply.position[i] = position;
+        reply.load[i] = load;
+    }
+    reply.sim_time_ns = world.sim_time_ns();
+    (reply, motion)
+}
+
+fn log_gripper(req: &ServoBusWrite, event: &GripperEvent) {
+    let trace = req.header.trace_id;
+    match event {
+        GripperEvent::Grasped(o) => tracing::debug!(
+            trace,
+            reason = ?o.reason,
+            success = o.success,
+            motion = ?o.motion,
+            displacement_cm = o.displacement_m.norm() * 100.0,
+            "grasp resolved"
+        ),
+        GripperEvent::ClosedOnNothing => {
+            tracing::debug!(trace, "gripper closed with no object on the table")
+        }
+        GripperEvent::Released(pose) => {
+            tracing::debug!(trace, at = ?pose.translation.vector, "object put back on the table")
+        }
+        GripperEvent::Opened | GripperEvent::Unchanged => {}
+    }
+}
+
+#[cfg(test)]
+mod tests;
