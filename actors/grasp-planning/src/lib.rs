@@ -11,6 +11,16 @@
 //!   plugged in), fingers clear of the table and the object (parry, in `parry_glue.rs`).
 //! - [`fit_to_count`], [`thin_evenly`], [`PairFixture`]: exactly 84 / 116 / 92 pairs, stored as JSON.
 //!
+//! # The actor
+//!
+//! [`run`] (or [`serve_pairs`] on an actor started by the caller) serves `GraspPairsRequest` → `GraspPairs` (`temper_protocol::s0_trial`) on its rig,
+//! configured by [`Config`]; the per-message logic is [`PairsService`], testable without IPC:
+//! - source `Fixture`: the object's stored pairs ([`FixtureSource`], `<fixtures_dir>/<object>.pairs.json`,
+//!   world frame = the trial's table frame), cut at `MAX_PAIRS` with `total` the full count;
+//! - source `Live`: Algorithm 1 and feasibility ([`plan_live`]) on perception's newest edge
+//!   cloud ([`LiveScene`]) of the request's trial (trace id), waiting up to `reply_timeout_s`;
+//! - anything unknown or unreadable: `Failed` with a reason naming it.
+//!
 //! # Frames
 //!
 //! H, μ, pairs, and the collision scene live in the **table frame**: z along the table normal
@@ -52,16 +62,31 @@
 
 #![warn(missing_docs)]
 
+mod actor;
 mod algorithm1;
+mod config;
 mod error;
 mod feasibility;
 mod fixture_file;
+mod fixture_source;
 mod fixtures;
+mod live_plan;
+mod live_scene;
 mod observation;
 mod pair;
+mod pairs_reply;
+mod pairs_service;
 mod parry_glue;
 mod reach;
 mod tool_pose;
+
+pub use actor::{run, serve_pairs};
+pub use config::{Config, LiveConfig};
+pub use fixture_source::{FixtureSource, fixture_file_name};
+pub use live_plan::{LivePlan, plan_live};
+pub use live_scene::{EdgeCloud, LiveScene};
+pub use pairs_reply::{failed, pair_to_wire, planned};
+pub use pairs_service::{MAX_PENDING, PairsService};
 
 pub use algorithm1::{PairConfig, cross_section, generate_pairs, reference_heights};
 pub use error::PlanError;

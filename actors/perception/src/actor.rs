@@ -1,5 +1,6 @@
 //! The perception actor: reads each depth frame in place from shared memory, perceives it
-//! (SPEC §1) and publishes a [`ScenePercept`] that echoes the frame's request.
+//! (SPEC §1) and publishes a [`ScenePercept`] that echoes the frame's request, preceded by the
+//! edge clouds H of its objects on [`EDGES_PATH`] (for live grasp planning).
 
 use std::time::Duration;
 
@@ -11,7 +12,8 @@ use temper_protocol::percept::{
 };
 use temper_protocol::s0_scene::pose_to_wire;
 use temper_runtime::channel::Role;
-use temper_runtime::frame_channel::FrameReceiver;
+use temper_runtime::frame_channel::{FrameReceiver, Point};
+use temper_runtime::slice_channel::{EDGES_PATH, SliceSender};
 use temper_runtime::{Actor, ActorArgs, Flow, Sender};
 
 use crate::{ObjectPercept, PerceptionConfig, Scene, perceive};
@@ -79,6 +81,31 @@ pub fn failed(header: temper_protocol::Header, why: &str) -> ScenePercept {
     }
 }
 
+/// Room for this many edge points at first; a larger H grows the shared memory.
+const INITIAL_EDGE_POINTS: usize = 8192;
+
+/// How many edge points the percept's carried objects (the first [`MAX_OBJECTS`]) have.
+pub fn carried_edge_count(scene: &Scene) -> usize {
+    scene
+        .objects
+        .iter()
+        .take(MAX_OBJECTS)
+        .map(|o| o.edges.len())
+        .sum()
+}
+
+/// Point `i` of the carried objects' edge clouds concatenated in the percept's order, table
+/// frame (the [`EDGES_PATH`] layout); `i` < [`carried_edge_count`].
+pub fn carried_edge_point(scene: &Scene, mut i: usize) -> Point {
+    for o in scene.objects.iter().take(MAX_OBJECTS) {
+        if let Some(p) = o.edges.get(i) {
+            return [p.x as f32, p.y as f32, p.z as f32];
+        }
+        i -= o.edges.len();
+    }
+    [f32::NAN; 3]
+}
+
 /// Runs the perception actor of one rig until shutdown.
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: ActorConfig = args.parse_config()?;
@@ -94,6 +121,8 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         &actor,
         Role::Connect(Duration::from_secs_f64(cfg.connect_timeout_s)),
     )?;
+    // The edge clouds before the percepts: a client that found the percepts finds them too.
+    let edges = SliceSender::open(&actor, EDGES_PATH, INITIAL_EDGE_POINTS)?;
     let out = Sender::<ScenePerceptTopic>::open(&actor, Role::Serve)?;
     actor.serve(&[&frames], || {
         while let Some(frame) = frames.try_recv()? {
@@ -102,22 +131,86 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 tracing::debug_span!("frame", trace = h.header.trace_id, seq = h.header.seq)
                     .entered();
             // Perceived in place: the points stay in the camera's shared memory.
-            let reply = match perceive(
+            let perceived = perceive(
                 frame.points(),
                 h.width as usize,
                 h.height as usize,
                 &cfg.scene,
-            ) {
-                Ok(scene) => percept(h.header, &scene),
+            );
+            drop(frame);
+            // The frame's edge clouds first (none if it failed), so they are there for
+            // whoever acts on the percept.
+            let reply = match perceived {
+                Ok(scene) => {
+                    edges.send_with(h, carried_edge_count(&scene), |i| {
+                        carried_edge_point(&scene, i)
+                    })?;
+                    percept(h.header, &scene)
+                }
                 Err(e) => {
                     tracing::warn!("frame {} not perceived: {e}", h.header.seq);
+                    edges.send_with(h, 0, |_| [f32::NAN; 3])?;
                     failed(h.header, &e.to_string())
                 }
             };
-            drop(frame);
             out.send(reply)?;
         }
         Ok::<_, anyhow::Error>(Flow::Continue)
     })?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use nalgebra::{Isometry3, Point3, Vector3};
+
+    use super::*;
+    use crate::TablePlane;
+
+    fn object(edges: &[[f64; 3]]) -> ObjectPercept {
+        ObjectPercept {
+            centroid: Point3::origin(),
+            centroid_camera: Point3::origin(),
+            min: Point3::origin(),
+            max: Point3::origin(),
+            point_count: 100,
+            edges: edges.iter().map(|&p| Point3::from(p)).collect(),
+            occluding_edges: edges.len(),
+        }
+    }
+
+    #[test]
+    fn edge_clouds_are_concatenated_in_the_percepts_order_and_count() {
+        let mut objects = vec![
+            object(&[[0.1, 0.0, 0.0], [0.2, 0.0, 0.0]]),
+            object(&[]),
+            object(&[[0.3, 0.0, 0.01]]),
+        ];
+        // Objects past MAX_OBJECTS are not carried by the percept, nor are their edges.
+        objects.extend((0..MAX_OBJECTS).map(|_| object(&[[9.0, 9.0, 9.0]])));
+        let scene = Scene {
+            table: TablePlane {
+                normal: Vector3::z(),
+                d: 1.0,
+                inliers: 1000,
+            },
+            camera_to_table: Isometry3::identity(),
+            objects,
+            valid_points: 2000,
+        };
+        let p = percept(temper_protocol::Header::new(1, 2), &scene);
+        let counted: u32 = p.objects[..p.count as usize].iter().map(|o| o.edges).sum();
+        assert_eq!(carried_edge_count(&scene), 4);
+        assert_eq!(counted, 4);
+        let points: Vec<Point> = (0..4).map(|i| carried_edge_point(&scene, i)).collect();
+        assert_eq!(
+            points,
+            vec![
+                [0.1, 0.0, 0.0],
+                [0.2, 0.0, 0.0],
+                [0.3, 0.0, 0.01],
+                [9.0, 9.0, 9.0]
+            ]
+        );
+    }
 }

@@ -22,6 +22,7 @@ pub mod error;
 pub mod frame_channel;
 pub mod logging;
 pub mod shutdown;
+pub mod slice_channel;
 
 pub use actor::{Actor, ActorArgs, Flow};
 pub use channel::{Receiver, Sender, SpinBudget};
