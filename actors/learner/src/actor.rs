@@ -1,17 +1,19 @@
-//! The coin learner process: connect to the rig, run the episodes, report each to the
-//! orchestrator.
+//! The learner process: `run` reads the `--config` kind and runs a coin learner (here:
+//! connect to the rig, run the episodes, report each to the orchestrator) or a graspability
+//! learner (`s0_actor.rs`).
 
-use std::time::{Duration, Instant};
-
-use anyhow::{Context, anyhow, bail};
+use anyhow::{Context, bail};
 use temper_protocol::control::{ActorKind, Phase, Report, ReportTopic};
 use temper_runtime::ControlSender;
 use temper_runtime::channel::Role;
-use temper_runtime::{Actor, ActorArgs, RuntimeError};
+use temper_runtime::{Actor, ActorArgs};
 
 use crate::config::CoinLearnerConfig;
 use crate::episode::CoinLearner;
+use crate::learner_config::LearnerConfig;
 use crate::process_rig::{ProcessRig, Timing};
+pub use crate::reporting::RELEASE_TIMEOUT;
+use crate::reporting::{interrupted_or, report, wait_for_release};
 use crate::rig::RigError;
 
 /// An episode that could not finish because of the rig; the message says which and why.
@@ -38,28 +40,20 @@ fn phase_name(phase: Phase) -> &'static str {
     }
 }
 
-fn interrupted_or(e: RuntimeError) -> anyhow::Error {
-    match e {
-        RuntimeError::Shutdown => anyhow!("interrupted"),
-        // Propagated as is (no added context): a protocol mismatch names both versions itself.
-        e => e.into(),
+/// Runs the learner process: a coin run or a graspability run, as `--config`'s `"kind"`
+/// says (no `--config`: a coin run with the defaults). See [`LearnerConfig`].
+pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
+    match LearnerConfig::parse(args.config.as_deref())? {
+        LearnerConfig::Coin(config) => run_coin(args, config),
+        LearnerConfig::Graspability(config) => crate::s0_actor::run(args, config),
     }
-}
-
-fn report(tx: &ControlSender<ReportTopic>, msg: &Report) -> anyhow::Result<()> {
-    let delivered = tx.send(msg).map_err(interrupted_or)?;
-    if delivered == 0 {
-        bail!("no orchestrator receives `control/reports` any more: the report was not delivered");
-    }
-    Ok(())
 }
 
 /// Runs one S1 coin learning run against rig `args.rig`: `episodes` training episodes, then
 /// `greedy_episodes` greedy ones, one [`Report::Episode`] each, between `Started` and
 /// `Finished`. Exits with an error on a rig fault, a lost orchestrator, or shutdown
 /// ("interrupted").
-pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
-    let config: CoinLearnerConfig = args.parse_config()?;
+fn run_coin(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result<()> {
     let mut learner = CoinLearner::new(config.clone())?;
     let actor = Actor::start(ActorKind::Learner, args)?;
     let timing = Timing {
@@ -132,25 +126,6 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// How long a finished learner waits for the orchestrator to release it.
-///
-/// iceoryx2 0.10 loses the samples of a publisher that is gone before the subscriber has
-/// connected to it, so the learner keeps its report publisher until the orchestrator, having
-/// journaled `Finished`, sends SIGTERM. Nothing learned is lost to a quick exit. Started by
-/// hand with no orchestrator releasing it, the learner leaves after this time.
-pub const RELEASE_TIMEOUT: Duration = Duration::from_secs(60);
-
-fn wait_for_release(actor: &Actor) {
-    let start = Instant::now();
-    while start.elapsed() < RELEASE_TIMEOUT && !actor.shutdown_requested() {
-        actor.heartbeat();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    if !actor.shutdown_requested() {
-        tracing::warn!("not released within {RELEASE_TIMEOUT:?} after Finished: leaving");
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -173,20 +148,5 @@ mod tests {
             e.to_string(),
             "greedy episode 3 (seed 77) of run `r9` failed: arm refused the goal: target outside the envelope"
         );
-    }
-
-    #[test]
-    fn shutdown_becomes_interrupted_and_other_errors_pass_unchanged() {
-        assert_eq!(
-            interrupted_or(RuntimeError::Shutdown).to_string(),
-            "interrupted"
-        );
-        let mismatch = RuntimeError::ProtocolMismatch {
-            service: "rig0/scene/reset".into(),
-            ours: 2,
-            theirs: 1,
-        };
-        let text = mismatch.to_string();
-        assert_eq!(interrupted_or(mismatch).to_string(), text);
     }
 }

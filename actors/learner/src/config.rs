@@ -70,13 +70,17 @@ fn unit_interval(name: &str, v: f64) -> Result<(), ConfigError> {
     }
 }
 
+/// `v` seconds as a duration, if `v` is positive and finite.
+pub(crate) fn positive_seconds(v: f64) -> Option<Duration> {
+    Duration::try_from_secs_f64(v).ok().filter(|d| !d.is_zero())
+}
+
 fn seconds(name: &str, v: f64) -> Result<Duration, ConfigError> {
-    match Duration::try_from_secs_f64(v) {
-        Ok(d) if !d.is_zero() => Ok(d),
-        _ => Err(ConfigError(format!(
+    positive_seconds(v).ok_or_else(|| {
+        ConfigError(format!(
             "{name} = {v} must be a positive, finite number of seconds"
-        ))),
-    }
+        ))
+    })
 }
 
 impl CoinLearnerConfig {

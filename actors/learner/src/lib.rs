@@ -6,20 +6,34 @@
 //! every episode to the orchestrator.
 //!
 //! [`s0`] is the S0 graspability learner: [`s0::GraspabilityLearner`] runs SPEC §3's reference
-//! trial loop one trial at a time over any [`s0::TrialRig`].
+//! trial loop one trial at a time over any [`s0::TrialRig`]. [`s0_trial`] is one trial's
+//! request sequence over any [`s0_trial::TrialPorts`] and [`s0_measure`] reads its outcome
+//! from the percepts; [`s0_process_rig`] runs it over the rig's processes.
+//!
+//! One process, one run: [`run()`] reads the `--config` JSON, tagged by `"kind"`
+//! ([`LearnerConfig`]: `"coin"` or `"graspability"`).
 
 #![warn(missing_docs)]
 
 pub mod actor;
 pub mod config;
 pub mod episode;
+pub mod learner_config;
+mod link;
 pub mod policy;
 pub mod process_rig;
 pub mod qtable;
 pub mod reply;
+mod reporting;
 pub mod reward;
 pub mod rig;
 pub mod s0;
+mod s0_actor;
+pub mod s0_config;
+pub mod s0_measure;
+pub mod s0_process_rig;
+pub mod s0_reply;
+pub mod s0_trial;
 pub mod state;
 
 #[cfg(test)]
@@ -28,4 +42,7 @@ mod fake_rig;
 pub use actor::run;
 pub use config::CoinLearnerConfig;
 pub use episode::CoinLearner;
+pub use learner_config::LearnerConfig;
 pub use rig::{CameraReading, CoinRig, CoinSighting, FingerState, RigError};
+pub use s0_actor::TrialAborted;
+pub use s0_config::{GraspabilityConfig, PairSourceSetting};

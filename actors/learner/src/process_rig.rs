@@ -1,50 +1,19 @@
 //! [`CoinRig`] over the rig's actor processes: one request and its reply per call, through
 //! the runtime's zero-copy channels.
 
-use std::time::Duration;
-
 use temper_protocol::Header;
 use temper_protocol::arm::{ArmGoal, ArmGoalTopic, ArmMotion, ArmStatusTopic};
 use temper_protocol::camera::{CoinDetectionTopic, CoinRequest, CoinRequestTopic};
 use temper_protocol::gripper::{
     FingerAction, GripperCommand, GripperCommandTopic, GripperOp, GripperStatusTopic,
 };
-use temper_protocol::header::Message;
 use temper_protocol::scene::{SceneReadyTopic, SceneReset, SceneResetTopic};
-use temper_protocol::topic::Topic;
-use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
 use temper_runtime::{Actor, RuntimeError};
 
+pub use crate::link::Timing;
+use crate::link::{Link, call};
 use crate::reply::{arm_reached, camera_reading, finger_state};
 use crate::rig::{CameraReading, CoinRig, Device, FingerState, RigError};
-
-/// How long to wait for the rig.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Timing {
-    /// For each service at connect, and for its receiver.
-    pub connect: Duration,
-    /// For each reply.
-    pub reply: Duration,
-    /// Spin before a reply wait blocks.
-    pub spin: Duration,
-}
-
-/// The request and reply channel of one rig part.
-struct Link<Q: Topic, P: Topic> {
-    device: Device,
-    tx: Sender<Q>,
-    rx: Receiver<P>,
-}
-
-impl<Q: Topic, P: Topic> Link<Q, P> {
-    fn open(actor: &Actor, device: Device, connect: Duration) -> Result<Self, RuntimeError> {
-        Ok(Self {
-            device,
-            tx: Sender::open(actor, Role::Connect(connect))?,
-            rx: Receiver::open(actor, Role::Connect(connect))?,
-        })
-    }
-}
 
 /// The rig `actor.rig()` as the coin learner's [`CoinRig`].
 pub struct ProcessRig<'a> {
@@ -85,41 +54,6 @@ impl<'a> ProcessRig<'a> {
         self.seq += 1;
         Header::new(self.seq, self.trace)
     }
-}
-
-fn transport(device: Device, error: RuntimeError) -> RigError {
-    match error {
-        RuntimeError::Shutdown => RigError::Interrupted,
-        error => RigError::Transport { device, error },
-    }
-}
-
-/// Sends `msg` on `link` and waits for the reply that echoes its seq.
-fn call<Q: Topic, P: Topic>(
-    actor: &Actor,
-    link: &Link<Q, P>,
-    msg: Q::Payload,
-    timing: Timing,
-) -> Result<P::Payload, RigError> {
-    let h = *msg.header();
-    let _span = tracing::debug_span!("req", device = %link.device, seq = h.seq).entered();
-    link.tx
-        .request(msg)
-        .map_err(|e| transport(link.device, e))?;
-    let reply = link
-        .rx
-        .recv_reply(actor, h.seq, timing.reply, SpinBudget(timing.spin))
-        .map_err(|e| transport(link.device, e))?;
-    if reply.header().trace_id != h.trace_id {
-        tracing::warn!(
-            "{} replied to request {} with trace {} instead of {}",
-            link.device,
-            h.seq,
-            reply.header().trace_id,
-            h.trace_id
-        );
-    }
-    Ok(reply)
 }
 
 impl CoinRig for ProcessRig<'_> {

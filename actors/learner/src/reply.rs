@@ -9,12 +9,17 @@ use temper_protocol::gripper::{GripperOutcome, GripperStatus};
 use crate::rig::{CameraReading, CoinSighting, Device, FingerState, RigError, Verdict};
 use crate::state::MAX_STEP;
 
-fn declined(device: Device, verdict: Verdict, reason: &Reason) -> RigError {
-    let reason = if reason.is_empty() {
+/// A peer's reason as text; an empty one says so.
+pub(crate) fn reason_text(reason: &Reason) -> String {
+    if reason.is_empty() {
         "(no reason given)".to_string()
     } else {
         reason.as_str().to_string()
-    };
+    }
+}
+
+fn declined(device: Device, verdict: Verdict, reason: &Reason) -> RigError {
+    let reason = reason_text(reason);
     tracing::warn!("{device} {verdict}: {reason}");
     RigError::Peer {
         device,

@@ -69,6 +69,10 @@ pub enum Device {
     Arm,
     /// The smart camera.
     Camera,
+    /// S0's depth frames: a frame request to the camera, answered by perception's percept.
+    Frames,
+    /// S0 grasp planning.
+    GraspPlanning,
 }
 
 impl core::fmt::Display for Device {
@@ -78,6 +82,8 @@ impl core::fmt::Display for Device {
             Self::Gripper => "gripper",
             Self::Arm => "arm",
             Self::Camera => "camera",
+            Self::Frames => "camera/perception",
+            Self::GraspPlanning => "grasp planning",
         })
     }
 }

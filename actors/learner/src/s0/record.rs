@@ -26,4 +26,3 @@ pub struct TrialRequest {
     /// L, the frustration leak for this trial.
     pub leak: f64,
 }
-

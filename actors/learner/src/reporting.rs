@@ -1,0 +1,67 @@
+//! The learner's side of the control plane, shared by the coin and the graspability run:
+//! reports to the orchestrator, and the wait for its release after `Finished`.
+
+use std::time::{Duration, Instant};
+
+use anyhow::{anyhow, bail};
+use temper_protocol::control::{Report, ReportTopic};
+use temper_runtime::{Actor, ControlSender, RuntimeError};
+
+/// A runtime error as the run's error: shutdown becomes "interrupted", anything else passes
+/// unchanged.
+pub(crate) fn interrupted_or(e: RuntimeError) -> anyhow::Error {
+    match e {
+        RuntimeError::Shutdown => anyhow!("interrupted"),
+        // Propagated as is (no added context): a protocol mismatch names both versions itself.
+        e => e.into(),
+    }
+}
+
+/// Sends `msg` to the orchestrator; a report nobody received is an error, never a silent drop.
+pub(crate) fn report(tx: &ControlSender<ReportTopic>, msg: &Report) -> anyhow::Result<()> {
+    let delivered = tx.send(msg).map_err(interrupted_or)?;
+    if delivered == 0 {
+        bail!("no orchestrator receives `control/reports` any more: the report was not delivered");
+    }
+    Ok(())
+}
+
+/// How long a finished learner waits for the orchestrator to release it.
+///
+/// iceoryx2 0.10 loses the samples of a publisher that is gone before the subscriber has
+/// connected to it, so the learner keeps its report publisher until the orchestrator, having
+/// journaled `Finished`, sends SIGTERM. Nothing learned is lost to a quick exit. Started by
+/// hand with no orchestrator releasing it, the learner leaves after this time.
+pub const RELEASE_TIMEOUT: Duration = Duration::from_secs(60);
+
+/// Heartbeats until the orchestrator's SIGTERM (or [`RELEASE_TIMEOUT`]).
+pub(crate) fn wait_for_release(actor: &Actor) {
+    let start = Instant::now();
+    while start.elapsed() < RELEASE_TIMEOUT && !actor.shutdown_requested() {
+        actor.heartbeat();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    if !actor.shutdown_requested() {
+        tracing::warn!("not released within {RELEASE_TIMEOUT:?} after Finished: leaving");
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shutdown_becomes_interrupted_and_other_errors_pass_unchanged() {
+        assert_eq!(
+            interrupted_or(RuntimeError::Shutdown).to_string(),
+            "interrupted"
+        );
+        let mismatch = RuntimeError::ProtocolMismatch {
+            service: "rig0/scene/reset".into(),
+            ours: 2,
+            theirs: 1,
+        };
+        let text = mismatch.to_string();
+        assert_eq!(interrupted_or(mismatch).to_string(), text);
+    }
+}

@@ -1,0 +1,173 @@
+//! The graspability learner process: connect to the S0 rig, get the object's grasp pairs, run
+//! trials until a verdict, report each to the orchestrator.
+
+use anyhow::{Context, bail};
+use temper_protocol::control::{ActorKind, Report, ReportTopic};
+use temper_runtime::channel::Role;
+use temper_runtime::{Actor, ActorArgs, ControlSender};
+
+use crate::reporting::{interrupted_or, report, wait_for_release};
+use crate::s0::{GraspabilityLearner, TrialError, TrialRig, Verdict};
+use crate::s0_config::GraspabilityConfig;
+use crate::s0_process_rig::{PairsError, ProcessTrialRig};
+
+/// A trial the rig could not run; the message says which and why. The trial stays pending:
+/// the orchestrator can rerun it with the same seed.
+#[derive(Debug, thiserror::Error)]
+#[error("trial {trial} (seed {seed}, pair {pair}) of run `{run_id}` aborted: {cause}")]
+pub struct TrialAborted {
+    /// The run.
+    pub run_id: String,
+    /// 1-based trial number.
+    pub trial: u32,
+    /// The trial seed (also its trace id).
+    pub seed: u64,
+    /// The grasp pair tried.
+    pub pair: usize,
+    /// What the rig did.
+    pub cause: String,
+}
+
+/// Runs one S0 graspability run against rig `args.rig`: the object's pairs from grasp
+/// planning, then trials until a verdict, one [`Report::Trial`] each, between `Started` and
+/// `Finished`. Exits with an error when grasp planning gives no pairs, on an aborted trial,
+/// at `max_trials`, on a lost orchestrator, or on shutdown ("interrupted").
+pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Result<()> {
+    config.validate()?;
+    let actor = Actor::start(ActorKind::Learner, args)?;
+    let timing = config.timing();
+    // The rig first: a learner of another protocol version must fail here, naming both
+    // versions, before it touches the orchestrator's services.
+    let mut rig = ProcessTrialRig::connect(&actor, timing, config.object, config.on_table_max_m)
+        .map_err(interrupted_or)?;
+    let reports = ControlSender::<ReportTopic>::open(&actor, Role::Connect(timing.connect))
+        .map_err(interrupted_or)?;
+    let n = match rig.load_pairs(config.pair_source, config.planning_seed()) {
+        Ok(n) => n,
+        Err(PairsError::Interrupted) => bail!("interrupted"),
+        Err(PairsError::Refused(why)) => {
+            bail!(
+                "run `{}` has no grasp pairs to learn over: {why}",
+                config.run_id
+            )
+        }
+    };
+    let mut learner = GraspabilityLearner::new(config.learner.clone(), n)?;
+    tracing::info!(
+        run = %config.run_id,
+        rig = actor.rig(),
+        object = config.object.name(),
+        pairs = n,
+        method = config.learner.method.label(),
+        "graspability learner connected"
+    );
+    report(
+        &reports,
+        &Report::Started {
+            run_id: config.run_id.clone(),
+            pid: std::process::id(),
+        },
+    )
+    .context("sending Started")?;
+
+    let verdict = run_trials(&actor, &config, &mut learner, &mut rig, &reports)?;
+    tracing::info!(
+        ?verdict,
+        trials = learner.trials(),
+        "graspability run ended"
+    );
+    report(
+        &reports,
+        &Report::Finished {
+            run_id: config.run_id.clone(),
+            episodes: learner.trials(),
+        },
+    )
+    .context("sending Finished")?;
+    wait_for_release(&actor);
+    Ok(())
+}
+
+/// The reference trial loop over the rig, each record reported before the next trial starts.
+fn run_trials(
+    actor: &Actor,
+    config: &GraspabilityConfig,
+    learner: &mut GraspabilityLearner,
+    rig: &mut ProcessTrialRig<'_>,
+    reports: &ControlSender<ReportTopic>,
+) -> anyhow::Result<Verdict> {
+    loop {
+        if actor.shutdown_requested() {
+            bail!("interrupted");
+        }
+        if learner.verdict().is_none() && learner.trials() >= config.max_trials {
+            bail!(
+                "run `{}` reached max_trials = {} without a verdict (f = {:.4}, {} pairs left)",
+                config.run_id,
+                config.max_trials,
+                learner.frustration(),
+                learner.queue().len()
+            );
+        }
+        let Some(req) = learner.next_trial() else {
+            break;
+        };
+        let _span = tracing::info_span!("trial", trace = req.seed, trial = req.trial).entered();
+        // The rig numbers the trial's seqs from its 0-based index.
+        rig.set_trial_index(u64::from(req.trial) - 1);
+        let outcome = match rig.execute(req.pair, req.action, req.seed) {
+            Ok(o) => o,
+            Err(TrialError::Interrupted) => bail!("interrupted"),
+            Err(TrialError::Aborted(cause)) => {
+                return Err(TrialAborted {
+                    run_id: config.run_id.clone(),
+                    trial: req.trial,
+                    seed: req.seed,
+                    pair: req.pair,
+                    cause,
+                }
+                .into());
+            }
+        };
+        let record = learner.record(outcome)?;
+        tracing::debug!(
+            success = record.success,
+            ov_cm = record.ov_cm,
+            f = record.f,
+            decision = ?record.decision,
+            "trial done"
+        );
+        report(
+            reports,
+            &Report::Trial {
+                run_id: config.run_id.clone(),
+                record,
+            },
+        )?;
+    }
+    learner
+        .verdict()
+        .context("the trial loop ended without a verdict")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_aborted_trial_says_which_and_carries_the_cause() {
+        let e = TrialAborted {
+            run_id: "g7".into(),
+            trial: 12,
+            seed: 99,
+            pair: 40,
+            cause: "arm: no reply on `temper/p3/rig0/arm/s0_status` to request 178 within 10s"
+                .into(),
+        };
+        assert_eq!(
+            e.to_string(),
+            "trial 12 (seed 99, pair 40) of run `g7` aborted: arm: no reply on \
+             `temper/p3/rig0/arm/s0_status` to request 178 within 10s"
+        );
+    }
+}
