@@ -71,7 +71,7 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
         assert!(stdout.contains("outputs:"), "{stdout}");
         check_journal(&dir.join(out), 2, 30);
         for f in [
-            "summary.csv",
+            "coin_summary.csv",
             "report.md",
             "fig10_returns.svg",
             "fig9_greedy.svg",
@@ -79,11 +79,11 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
         ] {
             assert!(dir.join(out).join(f).exists(), "{f} missing");
         }
-        summaries.push(std::fs::read(dir.join(out).join("summary.csv")).unwrap());
+        summaries.push(std::fs::read(dir.join(out).join("coin_summary.csv")).unwrap());
     }
     assert_eq!(
         summaries[0], summaries[1],
-        "summary.csv differs between two runs of one experiment"
+        "coin_summary.csv differs between two runs of one experiment"
     );
     assert_eq!(String::from_utf8_lossy(&summaries[0]).lines().count(), 3);
 
@@ -110,7 +110,7 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
         .collect();
     assert_eq!(rigs.len(), 2, "both rigs must be used: {rigs:?}");
     assert_eq!(
-        std::fs::read(dir.join("two-rigs/summary.csv")).unwrap(),
+        std::fs::read(dir.join("two-rigs/coin_summary.csv")).unwrap(),
         summaries[0],
         "results depend on the rig count"
     );
@@ -119,10 +119,12 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
 
 #[test]
 fn the_rig_runs_as_separate_processes_and_ctrl_c_leaves_nothing_behind() {
-    // The embedded default experiment (500 episodes × 2 learners), stopped halfway.
+    // The embedded default's S1 part (500 episodes × 2 learners), stopped halfway.
     let dir = scratch("coin-ctrl-c");
+    let exp = coin_experiment(&dir, "coin-ctrl-c", 500, "[1.0, 0.3]", "");
     let mut cmd = temper();
     cmd.arg("run")
+        .arg(&exp)
         .arg("--out")
         .arg(dir.join("out"))
         .stdout(std::process::Stdio::null());
@@ -269,8 +271,8 @@ fn a_smart_camera_pushing_every_cycle_works_like_one_answering_on_request() {
         check_journal(&dir.join(out), 1, 4);
     }
     assert_eq!(
-        std::fs::read(dir.join("cycle/summary.csv")).unwrap(),
-        std::fs::read(dir.join("request/summary.csv")).unwrap()
+        std::fs::read(dir.join("cycle/coin_summary.csv")).unwrap(),
+        std::fs::read(dir.join("request/coin_summary.csv")).unwrap()
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -30,7 +30,7 @@ fn the_default_experiment_reproduces_fig_10_and_fig_9() {
         processes_with_arg(&domain)
     );
     assert_eq!(shm_left(&domain), Vec::<String>::new());
-    let mut rows = csv::Reader::from_path(dir.join("out/summary.csv")).unwrap();
+    let mut rows = csv::Reader::from_path(dir.join("out/coin_summary.csv")).unwrap();
     let headers = rows.headers().unwrap().clone();
     let col = |name: &str| headers.iter().position(|h| h == name).unwrap();
     let mut saw_random = false;

@@ -120,8 +120,9 @@ fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
         ActorKind::Camera => temper_camera::run(args),
         ActorKind::Learner => temper_learner::run(args),
         ActorKind::Perception => temper_perception::run(args),
-        ActorKind::GraspPlanning | ActorKind::Orchestrator => {
-            anyhow::bail!("the {kind} actor is not built yet (S0, issue 3)")
+        ActorKind::GraspPlanning => temper_grasp_planning::run(args),
+        ActorKind::Orchestrator => {
+            anyhow::bail!("`orchestrator` is the control plane, not an actor: use `temper run`")
         }
     }
 }
@@ -177,16 +178,10 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 .enable_all()
                 .build()?;
             let outcome = runtime.block_on(deployment::run(&exp, &out))?;
-            let summaries = report::write_outputs(&out, &exp)?;
-            println!("\n{}", crate::summary::terminal_table(&summaries));
+            let outputs = report::write_outputs(&out, &exp)?;
+            println!("\n{}", outputs.tables);
             println!("outputs: {}", out.display());
-            for f in [
-                "journal.jsonl",
-                "summary.csv",
-                "report.md",
-                "fig10_returns.svg",
-                "fig9_greedy.svg",
-            ] {
+            for f in &outputs.files {
                 println!("  {}", out.join(f).display());
             }
             Ok(match outcome {
@@ -205,8 +200,7 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Report { dir } => {
             let exp = Experiment::load(&dir.join("experiment.toml"))?;
-            let summaries = report::write_outputs(&dir, &exp)?;
-            println!("{}", crate::summary::terminal_table(&summaries));
+            println!("{}", report::write_outputs(&dir, &exp)?.tables);
             Ok(ExitCode::SUCCESS)
         }
         Command::Perceive { file } => {

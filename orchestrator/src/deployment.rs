@@ -7,17 +7,18 @@ use std::process::ExitStatus;
 use std::time::Duration;
 
 use temper_protocol::PROTOCOL_VERSION;
-use temper_protocol::control::{ActorKind, EpisodeRecord, Phase, Report};
+use temper_protocol::control::{ActorKind, Phase, Report};
+use temper_protocol::s0_record::TrialRecord;
 use temper_runtime::Domain;
 use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 
 use crate::control_plane::{ControlPlane, Inbound};
-use crate::experiment::Experiment;
+use crate::experiment::{Experiment, ExperimentKind};
 use crate::journal::{Event, JOURNAL_FILE, Journal};
 use crate::processes::{Processes, Purpose, describe_status};
 use crate::rig_setup;
-use crate::runs::{self, RunSpec};
+use crate::runs::{self, Planned};
 
 /// How an experiment run ended.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -56,7 +57,7 @@ pub fn clean_stale_domains() -> usize {
 }
 
 struct RunState {
-    spec: RunSpec,
+    spec: Planned,
     rig: Option<String>,
     finished_report: bool,
     /// When its learner exited cleanly.
@@ -77,7 +78,7 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
         );
     }
     std::fs::write(out.join("experiment.toml"), toml::to_string(exp)?)?;
-    let plan = runs::plan(exp);
+    let plan = runs::plan_all(exp);
     let mut journal = Journal::open(out)?;
     journal.append(&Event::ExperimentStarted {
         name: exp.name.clone(),
@@ -110,20 +111,34 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
         .collect();
 
     let mut seen = Seen::new();
-    let outcome = supervise(
-        exp,
-        &mut procs,
-        &mut runs,
-        &mut seen,
-        &mut journal,
-        &mut inbound,
-        &mut exits,
-    )
-    .await;
-    let outcome = match outcome {
-        Ok(o) => o,
-        Err(e) => Outcome::Failed(format!("{e:#}")),
-    };
+    let mut outcome = Outcome::Complete;
+    // One phase per kind, in the file's order: its rigs start, its runs go, its rigs stop.
+    for kind in exp.kinds() {
+        let stage = Stage {
+            kind,
+            out,
+            runs: (0..runs.len())
+                .filter(|&i| runs[i].spec.kind() == kind)
+                .collect(),
+        };
+        let io = Io {
+            procs: &mut procs,
+            seen: &mut seen,
+            journal: &mut journal,
+            inbound: &mut inbound,
+            exits: &mut exits,
+        };
+        outcome = match supervise(exp, &stage, &mut runs, io).await {
+            Ok(o) => o,
+            Err(e) => Outcome::Failed(format!("{e:#}")),
+        };
+        procs
+            .stop_all(&mut exits, Duration::from_secs_f64(exp.timeouts.stop_s))
+            .await;
+        if outcome != Outcome::Complete {
+            break;
+        }
+    }
     procs
         .stop_all(&mut exits, Duration::from_secs_f64(exp.timeouts.stop_s))
         .await;
@@ -131,8 +146,8 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
     // while the experiment was stopping are journaled too, never dropped.
     control.stop()?;
     while let Ok(msg) = inbound.try_recv() {
-        if let Inbound::Report(Report::Episode(record)) = msg {
-            journal_episode(&runs, &mut seen, &mut journal, record)?;
+        if let Inbound::Report(report) = msg {
+            journal_record(&runs, &mut seen, &mut journal, report)?;
         }
     }
     let finished = runs.iter().filter(|r| r.done).count();
@@ -162,56 +177,127 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
 /// How long a cleanly exited learner's `Finished` report may lag behind its exit.
 const EXIT_GRACE: Duration = Duration::from_secs(5);
 
-/// Episodes journaled so far: (run id, greedy phase, episode index).
-type Seen = HashSet<(String, bool, u32)>;
+/// Records journaled so far: (run id, what, index) with what = 0 training, 1 greedy, 2 trial.
+type Seen = HashSet<(String, u8, u32)>;
 
-/// Journals an episode once; a duplicate or a record of an unknown run is reported, not written.
-fn journal_episode(
+/// Journals an episode or trial record once; a duplicate or a record of an unknown run is
+/// reported, not written. Other reports are ignored here.
+fn journal_record(
     runs: &[RunState],
     seen: &mut Seen,
     journal: &mut Journal,
-    record: EpisodeRecord,
+    report: Report,
 ) -> std::io::Result<()> {
-    let Some(state) = runs.iter().find(|r| r.spec.run_id == record.run_id) else {
-        tracing::warn!("episode record of unknown run {}: ignored", record.run_id);
+    let (run_id, key) = match &report {
+        Report::Episode(r) => (
+            r.run_id.clone(),
+            (u8::from(r.phase == Phase::Greedy), r.episode),
+        ),
+        Report::Trial { run_id, record } => (run_id.clone(), (2, record.trial)),
+        Report::Started { .. } | Report::Finished { .. } => return Ok(()),
+    };
+    let Some(state) = runs.iter().find(|r| r.spec.run_id() == run_id) else {
+        tracing::warn!("record of unknown run {run_id}: ignored");
         return Ok(());
     };
-    if !seen.insert((
-        record.run_id.clone(),
-        record.phase == Phase::Greedy,
-        record.episode,
-    )) {
+    if !seen.insert((run_id.clone(), key.0, key.1)) {
         tracing::warn!(
-            "duplicate episode {} of run {}: not journaled twice",
-            record.episode,
-            record.run_id
+            "duplicate record {} of run {run_id}: not journaled twice",
+            key.1
         );
         return Ok(());
     }
     let rig = state.rig.clone().unwrap_or_default();
-    journal.append(&Event::Episode { rig, record })
+    match report {
+        Report::Episode(record) => journal.append(&Event::Episode { rig, record }),
+        Report::Trial { run_id, record } => journal.append(&trial_event(rig, run_id, record)),
+        Report::Started { .. } | Report::Finished { .. } => Ok(()),
+    }
+}
+
+fn trial_event(rig: String, run_id: String, record: TrialRecord) -> Event {
+    Event::Trial {
+        rig,
+        run_id,
+        record,
+    }
+}
+
+/// One kind's part of the experiment.
+struct Stage<'a> {
+    kind: ExperimentKind,
+    out: &'a Path,
+    /// Indices into the runs, in plan order.
+    runs: Vec<usize>,
+}
+
+/// What supervision reads and writes.
+struct Io<'a> {
+    procs: &'a mut Processes,
+    seen: &'a mut Seen,
+    journal: &'a mut Journal,
+    inbound: &'a mut mpsc::UnboundedReceiver<Inbound>,
+    exits: &'a mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
+}
+
+/// The rig actors of `kind` for `rig`.
+fn rig_actors(
+    exp: &Experiment,
+    kind: ExperimentKind,
+    rig: &crate::experiment::RigSpec,
+    out: &Path,
+) -> anyhow::Result<Vec<(ActorKind, String)>> {
+    match kind {
+        ExperimentKind::Coin => rig_setup::rig_actor_configs(rig, &exp.timeouts),
+        ExperimentKind::Graspability => {
+            let g = exp.graspability_settings();
+            let fixtures = rig_setup::fixtures_dir(&g, out)?;
+            rig_setup::s0_rig_actor_configs(rig, &exp.timeouts, &g, &fixtures)
+        }
+    }
+}
+
+/// The learner configuration of `spec`.
+fn learner_config(exp: &Experiment, spec: &Planned) -> anyhow::Result<String> {
+    match spec {
+        Planned::Coin(s) => rig_setup::learner_config(
+            s,
+            exp.coin_settings(),
+            &exp.timeouts,
+            rig_setup::camera_wait_s(&exp.rigs),
+        ),
+        Planned::Graspability(s) => {
+            rig_setup::s0_learner_config(s, &exp.graspability_settings(), &exp.timeouts)
+        }
+    }
 }
 
 async fn supervise(
     exp: &Experiment,
-    procs: &mut Processes,
+    stage: &Stage<'_>,
     runs: &mut [RunState],
-    seen: &mut Seen,
-    journal: &mut Journal,
-    inbound: &mut mpsc::UnboundedReceiver<Inbound>,
-    exits: &mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
+    io: Io<'_>,
 ) -> anyhow::Result<Outcome> {
+    let Io {
+        procs,
+        seen,
+        journal,
+        inbound,
+        exits,
+    } = io;
     let mut sigint = signal(SignalKind::interrupt())?;
     let mut sigterm = signal(SignalKind::terminate())?;
+    if stage.runs.is_empty() {
+        return Ok(Outcome::Complete);
+    }
     for rig in &exp.rigs {
-        for (kind, config) in rig_setup::rig_actor_configs(rig, &exp.timeouts)? {
+        for (kind, config) in rig_actors(exp, stage.kind, rig, stage.out)? {
             procs.spawn(kind, &rig.id, &config, Purpose::Rig(rig.id.clone()))?;
         }
     }
     let mut free: VecDeque<String> = exp.rigs.iter().map(|r| r.id.clone()).collect();
-    let mut queue: VecDeque<usize> = (0..runs.len()).collect();
-    let settings = exp.coin_settings();
-    let total = runs.len();
+    let mut queue: VecDeque<usize> = stage.runs.iter().copied().collect();
+    let total = stage.runs.len();
     let mut finished = 0usize;
     let activity = Duration::from_secs_f64(exp.timeouts.activity_s);
     let mut activity_check = tokio::time::interval(Duration::from_secs(1));
@@ -222,12 +308,7 @@ async fn supervise(
             queue.pop_front();
             free.pop_front();
             let spec = &runs[run].spec;
-            let config = rig_setup::learner_config(
-                spec,
-                settings,
-                &exp.timeouts,
-                rig_setup::camera_wait_s(&exp.rigs),
-            )?;
+            let config = learner_config(exp, spec)?;
             procs.spawn(
                 ActorKind::Learner,
                 &rig,
@@ -238,9 +319,9 @@ async fn supervise(
                 },
             )?;
             journal.append(&Event::RunStarted {
-                run_id: spec.run_id.clone(),
-                epsilon: spec.epsilon,
-                seed_index: spec.seed_index,
+                run_id: spec.run_id().to_string(),
+                setting: spec.setting(),
+                seed_index: spec.seed_index(),
                 rig: rig.clone(),
             })?;
             runs[run].rig = Some(rig);
@@ -280,16 +361,16 @@ async fn supervise(
                 }
             }
             Some(msg) = inbound.recv() => match msg {
-                Inbound::Report(Report::Episode(record)) => journal_episode(runs, seen, journal, record)?,
+                Inbound::Report(r @ (Report::Episode(_) | Report::Trial { .. })) => journal_record(runs, seen, journal, r)?,
                 Inbound::Report(Report::Started { run_id, pid }) => tracing::debug!("run {run_id} started (pid {pid})"),
                 Inbound::Report(Report::Finished { run_id, episodes }) => {
-                    if let Some(state) = runs.iter_mut().find(|r| r.spec.run_id == run_id) {
-                        state.finished_report = true;
+                    if let Some(i) = runs.iter().position(|r| r.spec.run_id() == run_id) {
+                        runs[i].finished_report = true;
                         journal.append(&Event::RunFinished { run_id: run_id.clone(), episodes })?;
                         journal.sync()?;
                         // Journaled and synced: release the learner (it waits for this, so its
                         // reports cannot be lost to an early exit).
-                        procs.signal_learner(state.spec.index, libc::SIGTERM);
+                        procs.signal_learner(i, libc::SIGTERM);
                     }
                 }
                 Inbound::Heartbeat(hb) => procs.heartbeat(hb.pid),
@@ -309,7 +390,7 @@ async fn supervise(
             }
             _ = sleep_until(grace_deadline) => {
                 if let Some(r) = runs.iter().filter(|r| !r.finished_report && r.exited_at.is_some()).min_by_key(|r| r.exited_at) {
-                    return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", r.spec.run_id)));
+                    return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", r.spec.run_id())));
                 }
             }
         }
@@ -322,8 +403,10 @@ async fn supervise(
             finished += 1;
             let rig = r.rig.clone().unwrap_or_default();
             println!(
-                "[{finished}/{total}] run {} (ε = {}, seed {}) finished on {rig}",
-                r.spec.run_id, r.spec.epsilon, r.spec.seed_index
+                "[{finished}/{total}] run {} ({}, seed {}) finished on {rig}",
+                r.spec.run_id(),
+                r.spec.setting(),
+                r.spec.seed_index()
             );
             free.push_back(rig);
         }

@@ -6,6 +6,8 @@ use std::path::{Path, PathBuf};
 use serde::{Deserialize, Serialize};
 pub use temper_simulator::SmartCameraMode;
 
+pub use crate::graspability::GraspabilitySettings;
+
 /// The embedded default experiment (`temper run` with no file).
 pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.toml");
 
@@ -15,13 +17,17 @@ pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.toml")
 pub struct Experiment {
     /// Name, used for the default output folder.
     pub name: String,
-    /// Which paper's problem: `coin` (S1). `graspability` (S0) comes with issue 3.
-    pub kind: ExperimentKind,
+    /// Which paper's problem: `graspability` (S0), `coin` (S1), or a list of both, run in
+    /// that order.
+    pub kind: Kinds,
     /// The experiment seed every random stream derives from.
     pub seed: u64,
     /// Output folder; default `results/<name>-<UTC time>`.
     #[serde(default)]
     pub output: Option<PathBuf>,
+    /// The S0 graspability settings (defaults when absent).
+    #[serde(default)]
+    pub graspability: Option<GraspabilitySettings>,
     /// The S1 coin settings.
     #[serde(default)]
     pub coin: Option<CoinSettings>,
@@ -38,8 +44,28 @@ pub struct Experiment {
 pub enum ExperimentKind {
     /// S1: Q-learning of finger steps that pick a coin.
     Coin,
-    /// S0: graspability with frustration and impulsiveness (not built yet).
+    /// S0: graspability with frustration and impulsiveness.
     Graspability,
+}
+
+/// One kind or a list of kinds.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Kinds {
+    /// `kind = "coin"`.
+    One(ExperimentKind),
+    /// `kind = ["graspability", "coin"]`.
+    Many(Vec<ExperimentKind>),
+}
+
+impl Kinds {
+    /// The kinds, in the order they run.
+    pub fn list(&self) -> Vec<ExperimentKind> {
+        match self {
+            Self::One(k) => vec![*k],
+            Self::Many(v) => v.clone(),
+        }
+    }
 }
 
 /// The S1 grid: every ε × every seed is one learning run (SPEC §4 Table V defaults).
@@ -208,6 +234,21 @@ impl Experiment {
             .expect("validated coin experiments have [coin]")
     }
 
+    /// The kinds this experiment runs, in order.
+    pub fn kinds(&self) -> Vec<ExperimentKind> {
+        self.kind.list()
+    }
+
+    /// Whether the experiment runs `kind`.
+    pub fn runs_kind(&self, kind: ExperimentKind) -> bool {
+        self.kinds().contains(&kind)
+    }
+
+    /// The S0 settings (the defaults when the file has no `[graspability]`).
+    pub fn graspability_settings(&self) -> GraspabilitySettings {
+        self.graspability.clone().unwrap_or_default()
+    }
+
     fn validate(&self) -> Result<(), String> {
         if self.name.is_empty()
             || !self
@@ -220,12 +261,33 @@ impl Experiment {
                 self.name
             ));
         }
-        match self.kind {
-            ExperimentKind::Graspability => {
-                return Err("`kind = \"graspability\"` (S0) is not built yet; this build runs `kind = \"coin\"`".into());
-            }
-            ExperimentKind::Coin => {}
+        let kinds = self.kinds();
+        if kinds.is_empty() {
+            return Err("`kind` needs at least one of \"graspability\", \"coin\"".into());
         }
+        if kinds
+            .iter()
+            .enumerate()
+            .any(|(i, k)| kinds[..i].contains(k))
+        {
+            return Err(format!("`kind` = {kinds:?} lists a kind twice"));
+        }
+        if self.graspability.is_some() && !kinds.contains(&ExperimentKind::Graspability) {
+            return Err("a [graspability] section needs `graspability` in `kind`".into());
+        }
+        if self.coin.is_some() && !kinds.contains(&ExperimentKind::Coin) {
+            return Err("a [coin] section needs `coin` in `kind`".into());
+        }
+        if kinds.contains(&ExperimentKind::Graspability) {
+            self.graspability_settings().validate()?;
+        }
+        if kinds.contains(&ExperimentKind::Coin) {
+            self.validate_coin()?;
+        }
+        self.validate_rigs()
+    }
+
+    fn validate_coin(&self) -> Result<(), String> {
         let coin = self
             .coin
             .as_ref()
@@ -251,6 +313,10 @@ impl Experiment {
         if coin.seeds == 0 {
             return Err("[coin] `seeds` must be at least 1".into());
         }
+        Ok(())
+    }
+
+    fn validate_rigs(&self) -> Result<(), String> {
         if self.rigs.is_empty() {
             return Err("at least one [[rigs]] entry is needed".into());
         }
@@ -315,15 +381,23 @@ mod tests {
     const MINIMAL: &str = "name = \"t\"\nkind = \"coin\"\nseed = 1\n[coin]\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n";
 
     #[test]
-    fn the_embedded_default_is_the_s1_paper_experiment() {
+    fn the_embedded_default_runs_both_papers() {
         let e = Experiment::default_experiment();
+        assert_eq!(
+            e.kinds(),
+            [ExperimentKind::Graspability, ExperimentKind::Coin]
+        );
+        let g = e.graspability_settings();
+        assert_eq!(g.objects, temper_protocol::s0_world::ObjectKind::ALL);
+        assert_eq!(g.methods().len(), 5);
+        assert!(g.seeds >= 20);
         let c = e.coin_settings();
         assert_eq!(
             (c.episodes, c.epochs, c.alpha, c.gamma),
             (500, 50, 0.3, 0.7)
         );
         assert_eq!(c.epsilon, vec![1.0, 0.3]);
-        assert_eq!(e.rigs.len(), 1);
+        assert_eq!(e.rigs.len(), 2);
     }
 
     #[test]
@@ -375,6 +449,20 @@ mod tests {
             .contains("camera_bind")
         );
         assert!(err(&MINIMAL.replace("name = \"t\"\n", "")).contains("missing field `name`"));
-        assert!(err(&MINIMAL.replace("\"coin\"", "\"graspability\"")).contains("not built yet"));
+        assert!(
+            err(&MINIMAL.replace("kind = \"coin\"", "kind = \"graspability\""))
+                .contains("[coin] section needs `coin`")
+        );
+        assert!(
+            err(&MINIMAL.replace("kind = \"coin\"", "kind = [\"coin\", \"coin\"]"))
+                .contains("twice")
+        );
+        assert!(
+            err(&MINIMAL.replace(
+                "kind = \"coin\"",
+                "kind = [\"graspability\", \"coin\"]\n[graspability]\nseeds = 0"
+            ))
+            .contains("[graspability] `seeds`")
+        );
     }
 }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 use temper_protocol::control::EpisodeRecord;
+use temper_protocol::s0_record::TrialRecord;
 
 /// The journal's file name in the output folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
@@ -37,8 +38,8 @@ pub enum Event {
     RunStarted {
         /// Run id.
         run_id: String,
-        /// ε.
-        epsilon: f64,
+        /// Its setting: `cube M4 Γ=100`, `coin ε=0.3`.
+        setting: String,
         /// Seed index.
         seed_index: u32,
         /// The rig it drives.
@@ -51,6 +52,16 @@ pub enum Event {
         /// The learner's record.
         #[serde(flatten)]
         record: EpisodeRecord,
+    },
+    /// One finished S0 trial.
+    Trial {
+        /// The rig that ran it.
+        rig: String,
+        /// Run id.
+        run_id: String,
+        /// The learner's record.
+        #[serde(flatten)]
+        record: TrialRecord,
     },
     /// A run finished all its episodes.
     RunFinished {

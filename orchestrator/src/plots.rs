@@ -10,7 +10,7 @@ use crate::summary::{BASELINE_GRASP_TIME_S, BASELINE_MOVEMENTS, RunSummary};
 
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 
-fn register_font() {
+pub(crate) fn register_font() {
     static ONCE: Once = Once::new();
     ONCE.call_once(|| {
         // The font is bundled and known to be valid; plotters then needs no system fonts.
@@ -18,7 +18,7 @@ fn register_font() {
     });
 }
 
-const COLOURS: [RGBColor; 6] = [
+pub(crate) const COLOURS: [RGBColor; 6] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),

@@ -1,30 +1,107 @@
-//! Writing the outputs: `summary.csv`, the SVG figures and `report.md`.
+//! Writing the outputs: the summaries, the SVG figures and `report.md`.
 
 use std::fmt::Write as _;
 use std::path::Path;
 
-use crate::experiment::Experiment;
+use temper_protocol::s0_world::ObjectKind;
+
+use crate::experiment::{Experiment, ExperimentKind, GraspabilitySettings};
+use crate::graspability::PairSourceSetting;
 use crate::journal::{self, JOURNAL_FILE};
 use crate::runs;
 use crate::stats;
 use crate::summary::{self, BASELINE_GRASP_TIME_S, BASELINE_MOVEMENTS, RunSummary};
+use crate::{s0_plots, s0_summary};
 
-/// Reads the journal in `dir` and writes `summary.csv`, `fig10_returns.svg`, `fig9_greedy.svg`
-/// and `report.md` there. Returns the summaries.
-pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Vec<RunSummary>> {
+/// What [`write_outputs`] wrote.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outputs {
+    /// The tables to print in the terminal.
+    pub tables: String,
+    /// The files written, in the order a reader wants them.
+    pub files: Vec<String>,
+}
+
+/// Reads the journal in `dir` and writes the outputs of each kind the experiment runs: for S0
+/// `summary.csv`, `trials.csv`, `fig4_cube.svg` … `fig7_trials.svg`; for S1 `coin_summary.csv`,
+/// `fig10_returns.svg`, `fig9_greedy.svg`; and `report.md` with both.
+pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
     let events = journal::read(&dir.join(JOURNAL_FILE))?;
-    let summaries = summary::summarise(&runs::plan(exp), &events);
-    std::fs::write(dir.join("summary.csv"), summary::summary_csv(&summaries))?;
-    crate::plots::fig10_returns(&dir.join("fig10_returns.svg"), &summaries)?;
-    crate::plots::fig9_greedy(&dir.join("fig9_greedy.svg"), &summaries)?;
-    std::fs::write(dir.join("report.md"), report_md(exp, &summaries))?;
-    Ok(summaries)
+    let mut md = format!("# temper report: {}\n\n", exp.name);
+    let mut out = Outputs {
+        tables: String::new(),
+        files: vec![JOURNAL_FILE.into(), "report.md".into()],
+    };
+    for kind in exp.kinds() {
+        match kind {
+            ExperimentKind::Graspability => {
+                let g = exp.graspability_settings();
+                let results = s0_summary::results(&runs::plan_s0(exp), &events);
+                let cells = s0_summary::cells(&results, &g);
+                std::fs::write(dir.join("summary.csv"), s0_summary::summary_csv(&cells))?;
+                std::fs::write(dir.join("trials.csv"), s0_summary::trials_csv(&results))?;
+                out.files
+                    .extend(["summary.csv".into(), "trials.csv".into()]);
+                let mut pairs = Vec::new();
+                for &object in &g.objects {
+                    let n = pair_count(dir, &g, object);
+                    pairs.push((object, n));
+                    let name = format!(
+                        "fig{}_{}.svg",
+                        s0_plots::figure_number(object),
+                        object.name()
+                    );
+                    s0_plots::frustration_figure(&dir.join(&name), object, &results, n)?;
+                    out.files.push(name);
+                }
+                s0_plots::fig7_trials(&dir.join("fig7_trials.svg"), &cells)?;
+                out.files.push("fig7_trials.svg".into());
+                out.tables.push_str(&s0_summary::terminal_table(&cells));
+                md.push_str(&crate::s0_report::section(exp, &results, &cells, &pairs));
+            }
+            ExperimentKind::Coin => {
+                let summaries = summary::summarise(&runs::plan(exp), &events);
+                std::fs::write(
+                    dir.join("coin_summary.csv"),
+                    summary::summary_csv(&summaries),
+                )?;
+                crate::plots::fig10_returns(&dir.join("fig10_returns.svg"), &summaries)?;
+                crate::plots::fig9_greedy(&dir.join("fig9_greedy.svg"), &summaries)?;
+                out.files.extend([
+                    "coin_summary.csv".into(),
+                    "fig10_returns.svg".into(),
+                    "fig9_greedy.svg".into(),
+                ]);
+                out.tables.push_str(&summary::terminal_table(&summaries));
+                md.push_str(&report_md(exp, &summaries));
+            }
+        }
+        out.tables.push('\n');
+    }
+    std::fs::write(dir.join("report.md"), md)?;
+    Ok(out)
+}
+
+/// The number of pairs the runs on `object` used: the fixture's size (None for live pairs or an
+/// unreadable fixture).
+fn pair_count(dir: &Path, g: &GraspabilitySettings, object: ObjectKind) -> Option<usize> {
+    if g.pair_source != PairSourceSetting::Fixture {
+        return None;
+    }
+    let folder = g
+        .fixtures_dir
+        .clone()
+        .unwrap_or_else(|| dir.join("fixtures"));
+    let path = folder.join(format!("{}.pairs.json", object.name()));
+    temper_grasp_planning::PairFixture::load(&path)
+        .map(|f| f.pairs.len())
+        .ok()
 }
 
 fn report_md(exp: &Experiment, runs: &[RunSummary]) -> String {
     let c = exp.coin_settings();
     let mut md = String::new();
-    let _ = writeln!(md, "# temper report: {}\n", exp.name);
+    let _ = writeln!(md, "## S1: coin grasping\n");
     let _ = writeln!(
         md,
         "S1 coin grasping (SPEC §4). Experiment seed {}, {} run(s) on {} rig(s). Table V: \
@@ -39,7 +116,7 @@ fn report_md(exp: &Experiment, runs: &[RunSummary]) -> String {
         c.epsilon,
         c.greedy_episodes
     );
-    let _ = writeln!(md, "## Runs\n");
+    let _ = writeln!(md, "### Runs\n");
     let _ = writeln!(
         md,
         "| run | ε | seed | episodes | mean return | last 100 | picked | slope / episode | p | greedy actions (max) | greedy closed | greedy time |"
@@ -70,7 +147,7 @@ fn report_md(exp: &Experiment, runs: &[RunSummary]) -> String {
     }
     let _ = writeln!(
         md,
-        "\n## Fig 10: return per episode\n\n![Fig 10](fig10_returns.svg)\n"
+        "\n### Fig 10: return per episode\n\n![Fig 10](fig10_returns.svg)\n"
     );
     for s in runs.iter().filter(|s| s.spec.epsilon == 1.0) {
         match s.trend {
@@ -103,7 +180,7 @@ fn report_md(exp: &Experiment, runs: &[RunSummary]) -> String {
     }
     let _ = writeln!(
         md,
-        "\n## Fig 9: the greedy policy against the force-monitoring baseline\n\n![Fig 9](fig9_greedy.svg)\n"
+        "\n### Fig 9: the greedy policy against the force-monitoring baseline\n\n![Fig 9](fig9_greedy.svg)\n"
     );
     let _ = writeln!(
         md,
@@ -132,7 +209,7 @@ fn report_md(exp: &Experiment, runs: &[RunSummary]) -> String {
             }
         );
     }
-    let _ = writeln!(md, "\n## Which parameters are the paper's\n");
+    let _ = writeln!(md, "\n### Which parameters are the paper's\n");
     let _ = writeln!(
         md,
         "[S] from S1: 625 states (25 positions per finger), 3 actions (Table I), 50-count steps, Table II counts, \

@@ -1,11 +1,127 @@
 //! The configuration of each rig actor and learner, from the experiment file.
 
 use std::net::{SocketAddr, UdpSocket};
+use std::path::{Path, PathBuf};
 
+use serde_json::json;
 use temper_protocol::control::ActorKind;
+use temper_protocol::s0_world::ObjectKind;
 
-use crate::experiment::{CoinSettings, RigSpec, SmartCameraMode, Timeouts};
-use crate::runs::RunSpec;
+use crate::experiment::{CoinSettings, GraspabilitySettings, RigSpec, SmartCameraMode, Timeouts};
+use crate::graspability::PairSourceSetting;
+use crate::runs::{RunSpec, S0RunSpec};
+
+/// The reproduction fixtures built into temper (`fixtures/`, made by `temper fixtures`).
+const BUILT_IN_FIXTURES: [(ObjectKind, &str); 3] = [
+    (
+        ObjectKind::Cube,
+        include_str!("../../fixtures/cube.pairs.json"),
+    ),
+    (
+        ObjectKind::Pin,
+        include_str!("../../fixtures/pin.pairs.json"),
+    ),
+    (
+        ObjectKind::Ball,
+        include_str!("../../fixtures/ball.pairs.json"),
+    ),
+];
+
+/// The folder grasp planning reads its fixtures from: the experiment's `fixtures_dir`, or the
+/// built-in fixtures written to `<out>/fixtures` (so the output records the pairs it used).
+pub fn fixtures_dir(g: &GraspabilitySettings, out: &Path) -> anyhow::Result<PathBuf> {
+    if let Some(d) = &g.fixtures_dir {
+        return Ok(d.clone());
+    }
+    let dir = out.join("fixtures");
+    std::fs::create_dir_all(&dir)?;
+    for (object, text) in BUILT_IN_FIXTURES {
+        std::fs::write(dir.join(format!("{}.pairs.json", object.name())), text)?;
+    }
+    Ok(std::path::absolute(dir)?)
+}
+
+/// An S0 rig's actors in start order, each with its JSON configuration.
+pub fn s0_rig_actor_configs(
+    rig: &RigSpec,
+    t: &Timeouts,
+    g: &GraspabilitySettings,
+    fixtures: &Path,
+) -> anyhow::Result<Vec<(ActorKind, String)>> {
+    let sim = temper_simulator::Config {
+        realtime: rig.realtime,
+        ..Default::default()
+    };
+    let timeouts = json!({ "connect_timeout_s": t.connect_s, "reply_timeout_s": t.reply_s });
+    let with = |mut v: serde_json::Value| -> serde_json::Value {
+        if let (Some(o), Some(extra)) = (v.as_object_mut(), timeouts.as_object()) {
+            o.extend(extra.clone());
+        }
+        v
+    };
+    let [width, height] = g.resolution;
+    Ok(vec![
+        (ActorKind::Simulator, serde_json::to_string(&sim)?),
+        (
+            ActorKind::GripperDriver,
+            with(json!({ "model": "cyton" })).to_string(),
+        ),
+        (
+            ActorKind::ArmDriver,
+            with(json!({ "mode": "graspability" })).to_string(),
+        ),
+        (
+            ActorKind::Camera,
+            json!({ "depth": with(json!({ "width": width, "height": height })) }).to_string(),
+        ),
+        (
+            ActorKind::Perception,
+            json!({
+                "scene": { "clusters": { "min_cluster_points": g.min_cluster_points } },
+                "connect_timeout_s": t.connect_s,
+            })
+            .to_string(),
+        ),
+        (
+            ActorKind::GraspPlanning,
+            // Below the learner's reply timeout: the learner hears the planner's reason, not a
+            // timeout of its own.
+            json!({
+                "fixtures_dir": fixtures,
+                "connect_timeout_s": t.connect_s,
+                "reply_timeout_s": t.reply_s / 2.0,
+            })
+            .to_string(),
+        ),
+    ])
+}
+
+/// The S0 learner's JSON configuration for one run.
+pub fn s0_learner_config(
+    spec: &S0RunSpec,
+    g: &GraspabilitySettings,
+    t: &Timeouts,
+) -> anyhow::Result<String> {
+    let learner = temper_learner::s0::S0LearnerConfig {
+        run_seed: spec.run_seed,
+        method: spec.method,
+        ..g.learner.clone()
+    };
+    Ok(json!({
+        "kind": "graspability",
+        "run_id": spec.run_id,
+        "object": spec.object,
+        "pair_source": match g.pair_source {
+            PairSourceSetting::Fixture => "fixture",
+            PairSourceSetting::Live => "live",
+        },
+        "learner": learner,
+        "max_trials": g.max_trials,
+        "connect_timeout_s": t.connect_s,
+        "reply_timeout_s": t.reply_s,
+    })
+    .to_string())
+}
 
 /// A free UDP port on loopback (bound, read, released: the actor binds it right after).
 fn free_udp_port() -> anyhow::Result<SocketAddr> {
@@ -93,5 +209,9 @@ pub fn learner_config(
         reply_timeout_s: t.reply_s.max(camera_wait_s + 1.0),
         spin_us: c.spin_us,
     };
-    Ok(serde_json::to_string(&cfg)?)
+    let mut v = serde_json::to_value(&cfg)?;
+    if let Some(o) = v.as_object_mut() {
+        o.insert("kind".into(), "coin".into());
+    }
+    Ok(v.to_string())
 }

@@ -84,6 +84,33 @@ pub fn median(v: &[f64]) -> Option<f64> {
     })
 }
 
+/// The `q` quantile (0 ≤ q ≤ 1) with linear interpolation between order statistics (R's
+/// type 7, numpy's default); `None` when empty.
+pub fn quantile(v: &[f64], q: f64) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    let h = (s.len() - 1) as f64 * q.clamp(0.0, 1.0);
+    let (lo, hi) = (h.floor() as usize, h.ceil() as usize);
+    Some(s[lo] + (h - lo as f64) * (s[hi] - s[lo]))
+}
+
+/// The Wilson score interval at 95 % of `k` successes in `n` trials; `None` when n = 0.
+pub fn wilson95(k: usize, n: usize) -> Option<(f64, f64)> {
+    if n == 0 {
+        return None;
+    }
+    let z = 1.959_963_984_540_054;
+    let (k, n) = (k as f64, n as f64);
+    let p = k / n;
+    let denom = 1.0 + z * z / n;
+    let centre = (p + z * z / (2.0 * n)) / denom;
+    let half = z * (p * (1.0 - p) / n + z * z / (4.0 * n * n)).sqrt() / denom;
+    Some(((centre - half).max(0.0), (centre + half).min(1.0)))
+}
+
 fn ln_gamma(x: f64) -> f64 {
     // Lanczos approximation (g = 7, n = 9), accurate to ~1e-15 for x > 0.
     const C: [f64; 9] = [
@@ -157,6 +184,27 @@ fn beta_fraction(a: f64, b: f64, x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn quantiles_interpolate_like_numpy() {
+        let v = [1.0, 2.0, 3.0, 4.0];
+        assert_eq!(quantile(&v, 0.25), Some(1.75));
+        assert_eq!(quantile(&v, 0.5), Some(2.5));
+        assert_eq!(quantile(&v, 1.0), Some(4.0));
+        assert_eq!(quantile(&[], 0.5), None);
+    }
+
+    #[test]
+    fn wilson_intervals_match_hand_values() {
+        let (lo, hi) = wilson95(5, 20).unwrap();
+        // statsmodels proportion_confint(5, 20, method="wilson"): (0.1119, 0.4690)
+        assert!(
+            (lo - 0.1119).abs() < 1e-4 && (hi - 0.4690).abs() < 1e-4,
+            "{lo} {hi}"
+        );
+        assert_eq!(wilson95(0, 0), None);
+        assert_eq!(wilson95(0, 20).unwrap().0, 0.0);
+    }
 
     #[test]
     fn student_t_p_values_match_tables() {

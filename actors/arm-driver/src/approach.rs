@@ -109,6 +109,20 @@ pub struct PoseDistances {
     pub lift_m: f64,
     /// Retreat back along the approach, from the lift.
     pub retreat_m: f64,
+    /// How far below the pair the closing line runs, m (see [`grasp_point`]).
+    pub depth_m: f64,
+    /// The lowest the depth may bring the closing line, m above the table.
+    pub min_height_m: f64,
+}
+
+/// Where the closing line of `pair` runs for `action`: the midpoint, slid along world x by
+/// |R_v| (SPEC §3; \[I\] in the +x direction), and \[I\] `depth_m` lower: a pair lies on the
+/// object's outline that perception saw (for the cube, its top edge), and fingers closing
+/// exactly there would pinch the rim; they hold the faces below it, never below `min_height_m`.
+pub fn grasp_point(pair: &PairGoal, action: &GraspAction, d: &PoseDistances) -> Point3<f64> {
+    let mut p = pair.midpoint() + Vector3::x() * (f64::from(action.slide_cm()) / 100.0);
+    p.z = (p.z - d.depth_m).max(p.z.min(d.min_height_m));
+    p
 }
 
 /// The tool orientation with z along `approach` and x along `closing` (both unit, orthogonal).
@@ -130,8 +144,7 @@ pub fn grasp_poses(
     d: &PoseDistances,
 ) -> GraspPoses {
     let a = rotation * Vector3::z();
-    // SPEC §3: R_v slides the grasp along world x; [I] in the +x direction.
-    let grasp = pair.midpoint() + Vector3::x() * (f64::from(action.slide_cm()) / 100.0);
+    let grasp = grasp_point(pair, action, d);
     let lift = grasp + Vector3::z() * d.lift_m;
     let at = |p: Point3<f64>| Isometry3::from_parts(Translation3::from(p.coords), *rotation);
     GraspPoses {
@@ -158,6 +171,8 @@ mod tests {
         clearance_m: 0.06,
         lift_m: 0.08,
         retreat_m: 0.06,
+        depth_m: 0.0,
+        min_height_m: 0.01,
     };
 
     fn pair(p1: [f64; 3], p2: [f64; 3]) -> PairGoal {
@@ -171,6 +186,22 @@ mod tests {
 
     fn close(a: Vector3<f64>, b: Vector3<f64>) -> bool {
         (a - b).norm() < 1e-12
+    }
+
+    #[test]
+    fn the_closing_line_runs_the_depth_below_the_pair_but_not_below_its_floor() {
+        let d = PoseDistances {
+            depth_m: 0.015,
+            ..DIST
+        };
+        let action = GraspAction::new(1, Approach::TopDown).unwrap();
+        let high = pair([0.28, 0.0, 0.05], [0.32, 0.0, 0.05]);
+        let g = grasp_point(&high, &action, &d);
+        assert!((g - Point3::new(0.31, 0.0, 0.035)).norm() < 1e-12, "{g}");
+        let low = pair([0.28, 0.0, 0.02], [0.32, 0.0, 0.02]);
+        assert!((grasp_point(&low, &action, &d).z - 0.01).abs() < 1e-12);
+        let lowest = pair([0.28, 0.0, 0.005], [0.32, 0.0, 0.005]);
+        assert!((grasp_point(&lowest, &action, &d).z - 0.005).abs() < 1e-12);
     }
 
     #[test]

@@ -227,7 +227,9 @@ mod tests {
             ]
         );
         let grasp = plan.step(Goal::Grasp).unwrap();
-        let want = p.midpoint() + Vector3::x() * (f64::from(slide_cm) / 100.0);
+        let mut want = p.midpoint() + Vector3::x() * (f64::from(slide_cm) / 100.0);
+        // The configured grasp depth lowers the closing line (not below its floor).
+        want.z = (want.z - cfg.grasp_depth_m).max(want.z.min(cfg.min_grasp_height_m));
         assert!(
             (grasp.pose.translation.vector - want.coords).norm() <= 1e-3,
             "grasp point"

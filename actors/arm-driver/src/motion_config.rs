@@ -17,6 +17,11 @@ pub struct MotionConfig {
     pub lift_height_m: f64,
     /// \[I\] Retreat distance back from the lift along the approach, m.
     pub retreat_m: f64,
+    /// \[I\] How far below a grasp pair the fingers close, m (they hold the faces below the
+    /// outline the pair lies on).
+    pub grasp_depth_m: f64,
+    /// \[I\] The lowest closing line the depth may give, m above the table.
+    pub min_grasp_height_m: f64,
     /// \[I\] Spacing of the IK waypoints on the straight approach, lift and retreat, m.
     pub path_step_m: f64,
     /// \[I\] Largest joint change between the workspace checks of a free joint-space move, rad.
@@ -40,6 +45,8 @@ impl Default for MotionConfig {
             pre_grasp_clearance_m: 0.06,
             lift_height_m: 0.08,
             retreat_m: 0.06,
+            grasp_depth_m: 0.015,
+            min_grasp_height_m: 0.01,
             path_step_m: 0.01,
             sweep_step_rad: 0.05,
             phi_tolerance_deg: 1.0,
@@ -68,6 +75,8 @@ impl MotionConfig {
             clearance_m: self.pre_grasp_clearance_m,
             lift_m: self.lift_height_m,
             retreat_m: self.retreat_m,
+            depth_m: self.grasp_depth_m,
+            min_height_m: self.min_grasp_height_m,
         }
     }
 
@@ -78,6 +87,8 @@ impl MotionConfig {
             ("pre_grasp_clearance_m", self.pre_grasp_clearance_m, false),
             ("lift_height_m", self.lift_height_m, false),
             ("retreat_m", self.retreat_m, true),
+            ("grasp_depth_m", self.grasp_depth_m, true),
+            ("min_grasp_height_m", self.min_grasp_height_m, true),
             ("path_step_m", self.path_step_m, false),
             ("sweep_step_rad", self.sweep_step_rad, false),
             ("phi_tolerance_deg", self.phi_tolerance_deg, true),

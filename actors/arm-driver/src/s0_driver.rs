@@ -179,7 +179,9 @@ impl<B: ToolBackend> S0Driver<B> {
                 (ArmOutcome::Reached, d, String::new())
             }
             Err(Failure::Refused(r)) => {
-                tracing::warn!("S0 arm goal {} (step {}) refused: {r}", h.seq, goal.step);
+                // A learner tries unreachable actions as part of learning: the refusal goes back
+                // to it (and into its trial record as a failure), not to the operator's console.
+                tracing::info!("S0 arm goal {} (step {}) refused: {r}", h.seq, goal.step);
                 (ArmOutcome::Refused, 0.0, r.to_string())
             }
             Err(Failure::Fault(f)) => {

@@ -256,6 +256,11 @@ mod tests {
         }
         assert_eq!(ask(&client, cam.local_addr()), Reading::NoCoin);
         assert_eq!(cam.ignored_datagrams(), 1);
+        // The camera thread counts a reading after sending it: the reply can arrive first.
+        let deadline = std::time::Instant::now() + Duration::from_secs(5);
+        while cam.readings_sent() < 2 && std::time::Instant::now() < deadline {
+            std::thread::sleep(Duration::from_millis(1));
+        }
         assert_eq!(cam.readings_sent(), 2);
         cam.stop();
     }

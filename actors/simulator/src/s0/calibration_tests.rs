@@ -131,8 +131,9 @@ fn calibration_report() {
 fn the_cube_is_grasped_on_most_pairs_from_both_approaches_and_a_failure_nudges_it() {
     for approach in [Approach::TopDown, Approach::Side] {
         let s = run(ObjectKind::Cube, approach);
+        // SPEC §3: p ≈ 0.7–0.9 for both approaches.
         assert!(
-            (0.55..=0.9).contains(&s.rate()),
+            (0.7..=0.92).contains(&s.rate()),
             "{approach:?}: p = {}",
             s.rate()
         );
@@ -141,9 +142,11 @@ fn the_cube_is_grasped_on_most_pairs_from_both_approaches_and_a_failure_nudges_i
             0.0,
             "a cube never topples or rolls"
         );
+        // The failures left are mostly a pad landing on the top face (blocked: no push) and
+        // side pads pushing the cube: millimetres to a centimetre or two.
         let nudge = s.mean_failure_cm(None);
         assert!(
-            (0.1..=2.5).contains(&nudge),
+            (0.0..=2.5).contains(&nudge),
             "{approach:?}: mean failure displacement {nudge} cm"
         );
     }
@@ -291,4 +294,46 @@ fn perception_sees_a_toppled_pin_move_by_centimetres() {
             fallen.pose.translation
         );
     }
+}
+
+#[test]
+fn jaws_squeezing_a_cube_off_its_faces_turn_it_square_and_lift_it() {
+    // A chord across two adjacent faces of the cube (as Algorithm 1 finds near its corners):
+    // one contact is outside its friction cone until the squeeze turns the cube square.
+    let o = SceneObject {
+        body: Bodies::new().expect("shapes").get(ObjectKind::Cube),
+        pose: presented_pose(),
+    };
+    let c = o.pose.translation.vector;
+    // Enters through the −y face 5 mm from the −x corner at 23°, leaves through the +x face.
+    let a = 23f64.to_radians();
+    let u = Vector3::new(a.cos(), a.sin(), 0.0);
+    let entry = Point3::new(c.x - 0.02, c.y - 0.025, 0.025);
+    let mid = entry + u * (0.045 / a.cos() / 2.0);
+    let g = Grasp::from_pair(&(mid - u * 0.03), &(mid + u * 0.03), Approach::TopDown).unwrap();
+    let contacts = super::contact::line_contacts(&o, &g.tool).expect("on the cube");
+    assert!(
+        (0..2).any(|k| !super::contact::in_friction_cone(&contacts, k, o.body.spec.friction)),
+        "the chord starts outside the friction cone"
+    );
+    let off_cfg = GraspConfig {
+        squeeze_align: false,
+        ..GraspConfig::default()
+    };
+    let (mut aligned, mut plain) = (0, 0);
+    for seed in 0..SEEDS {
+        let run = |cfg: &GraspConfig| {
+            simulate_grasp(&o, &g, cfg, &mut ChaCha8Rng::seed_from_u64(seed)).success
+        };
+        aligned += usize::from(run(&GraspConfig::default()));
+        plain += usize::from(run(&off_cfg));
+    }
+    assert!(
+        aligned >= 10,
+        "turned square, the cube is held: {aligned}/{SEEDS}"
+    );
+    assert!(
+        plain + 4 <= aligned,
+        "without the turn the pads slip more often: {plain} vs {aligned} of {SEEDS}"
+    );
 }

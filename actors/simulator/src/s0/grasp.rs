@@ -275,6 +275,16 @@ pub fn simulate_grasp(
         }
         contacts = contacts.shifted(&(obj.com() - before));
     }
+    // Step 6a: jaws squeezing an upright object off its faces turn it about the vertical until
+    // a face lies flat on a pad (Goldberg's squeeze grasp: parallel jaws orient a polygon).
+    if cfg.squeeze_align
+        && (0..2).any(|k| !in_friction_cone(&contacts, k, mu))
+        && let Some(turned) = squeeze_aligned(&obj, &contacts, &tool)
+    {
+        obj = turned.0;
+        contacts = turned.1;
+        motion = ObjectMotion::Slid;
+    }
     // Step 6: both contacts inside their friction cones.
     if let Some(k) = (0..2).find(|&k| !in_friction_cone(&contacts, k, mu)) {
         let reason = |m: ObjectMotion| match m {
@@ -328,6 +338,40 @@ pub fn simulate_grasp(
         grip_width_m: contacts.width(),
         ..end(&obj, GraspReason::Lifted, motion)
     }
+}
+
+/// The object turned about the vertical through its centre of mass so that the face under a pad
+/// is square to the closing line, with its new contacts; None when the contacts are not on
+/// side faces (|n_z| ≥ 0.2), the turn would exceed 45° (another face pair is nearer), or the
+/// turned object no longer fits between the pads. A solid of revolution turns into itself: its
+/// contacts do not change.
+fn squeeze_aligned(
+    obj: &SceneObject,
+    contacts: &super::contact::LineContacts,
+    tool: &Isometry3<f64>,
+) -> Option<(SceneObject, super::contact::LineContacts)> {
+    if contacts.normals.iter().any(|n| n.z.abs() >= 0.2) {
+        return None;
+    }
+    // The pad whose face is nearer square to the squeeze turns the object (the smaller turn).
+    let angle = (0..2)
+        .map(|k| {
+            let inward = -contacts.normals[k].xy().normalize();
+            let squeeze = contacts.squeeze[k].xy().normalize();
+            inward.perp(&squeeze).atan2(inward.dot(&squeeze))
+        })
+        .min_by(|a, b| a.abs().total_cmp(&b.abs()))?;
+    if angle.abs() > std::f64::consts::FRAC_PI_4 + 1e-9 || angle.abs() < 1e-6 {
+        return None;
+    }
+    let com = obj.com();
+    let turn = Translation3::from(com.coords)
+        * UnitQuaternion::from_euler_angles(0.0, 0.0, angle)
+        * Translation3::from(-com.coords);
+    let mut turned = obj.clone();
+    turned.pose = turn * obj.pose;
+    let c = line_contacts(&turned, tool)?;
+    (c.width() <= GRIPPER.max_aperture_m).then_some((turned, c))
 }
 
 /// Whether some of the object's chord on the closing line lies between the open pads.

@@ -46,11 +46,15 @@ pub struct GraspConfig {
     pub ball_inertia_ratio: f64,
     /// \[I\] A lying pin rolling about its axis: I/(m·r²) of a solid of revolution ≈ 1/2.
     pub lying_inertia_ratio: f64,
+    /// \[I\] Pads squeezing an upright object off its faces turn it until a face lies on a pad
+    /// (the squeeze grasp of parallel jaws; matters for the cube, not for solids of revolution).
+    pub squeeze_align: bool,
 }
 
 impl Default for GraspConfig {
     fn default() -> Self {
         Self {
+            squeeze_align: true,
             grip_force_n: 3.0,
             friction_variation: 0.10,
             table_friction: 0.35,

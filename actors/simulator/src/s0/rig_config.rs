@@ -19,6 +19,10 @@ pub struct RigConfig {
     pub holding_load: u16,
     /// The grasp model.
     pub grasp: GraspConfig,
+    /// \[I\] Half the inner size (x, y) of the tray the object stands in, centred on
+    /// `PRESENT_AT`, m. Its rim stops an object that rolls or slides further, as the rimmed
+    /// trays of a grasping lab do: a ball pushed hard stays in the camera's view.
+    pub tray_half_m: [f64; 2],
 }
 
 impl Default for RigConfig {
@@ -26,6 +30,7 @@ impl Default for RigConfig {
         Self {
             home_joints: [0.0, 0.0, 0.0, -1.5, 0.0, -1.5, 0.0],
             holding_load: 300,
+            tray_half_m: [0.15, 0.15],
             grasp: GraspConfig::default(),
         }
     }
@@ -47,6 +52,12 @@ impl RigConfig {
             return Some(format!(
                 "`s0_rig.holding_load` must be in 1..={MAX_LOAD}, is {}",
                 self.holding_load
+            ));
+        }
+        if !self.tray_half_m.iter().all(|h| h.is_finite() && *h >= 0.05) {
+            return Some(format!(
+                "`s0_rig.tray_half_m` {:?} must be at least 0.05 m each (the object must fit)",
+                self.tray_half_m
             ));
         }
         self.grasp.validate().err().map(|e| {
@@ -78,6 +89,9 @@ mod tests {
         c = RigConfig::default();
         c.holding_load = 0;
         assert!(c.problem().unwrap().contains("s0_rig.holding_load"));
+        c.holding_load = 300;
+        c.tray_half_m = [0.2, f64::NAN];
+        assert!(c.problem().unwrap().contains("s0_rig.tray_half_m"));
         c = RigConfig::default();
         c.grasp.table_friction = -1.0;
         assert!(c.problem().unwrap().contains("s0_rig.grasp.table_friction"));

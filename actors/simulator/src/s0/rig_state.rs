@@ -19,13 +19,14 @@ use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use temper_protocol::cyton;
-use temper_protocol::s0_world::{GRIPPER, ObjectKind};
+use temper_protocol::s0_world::{GRIPPER, ObjectKind, PRESENT_AT};
 use temper_protocol::seed::{self, Stream};
 
 use super::grasp::{Approach, Grasp, GraspOutcome, simulate_grasp};
 use super::parry_glue::ShapeError;
 use super::present::{PresentConfig, presented};
 use super::rig_config::RigConfig;
+use super::scene::upright_pose;
 use super::scene::{Bodies, SceneObject};
 
 /// The gripper servo's count with the fingers fully open.
@@ -177,12 +178,26 @@ impl RigState {
             tool: self.tool,
             approach: self.approach,
         };
-        let outcome = simulate_grasp(object, &grasp, &self.cfg.grasp, &mut self.rng);
+        let mut outcome = simulate_grasp(object, &grasp, &self.cfg.grasp, &mut self.rng);
+        if !outcome.success {
+            // The tray's rim stops what rolled or slid further (the displacement with it).
+            let start = object.com();
+            let p = &mut outcome.new_pose.translation.vector;
+            for (k, half) in self.cfg.tray_half_m.iter().enumerate() {
+                p[k] = p[k].clamp(PRESENT_AT[k] - half, PRESENT_AT[k] + half);
+            }
+            object.pose = outcome.new_pose;
+            outcome.displacement_m = object.com() - start;
+        }
         object.pose = outcome.new_pose;
         if outcome.success {
+            // The rig sets a lifted object down standing on its base where it was held (a pin
+            // held askew would otherwise be put back through the table).
+            let t = outcome.new_pose.translation.vector;
+            let (_, _, yaw) = outcome.new_pose.rotation.euler_angles();
             self.held = Some(Held {
                 in_tool: self.tool.inverse() * outcome.new_pose,
-                put_back: outcome.new_pose,
+                put_back: upright_pose(t.x, t.y, yaw),
                 width_m: outcome.grip_width_m,
             });
         }

@@ -209,3 +209,47 @@ fn a_closing_line_through_the_object_beyond_the_open_pads_misses() {
     assert_eq!(close(&mut r).reason, GraspReason::Miss);
     assert_eq!(r.world().expect("the cube").1, before);
 }
+
+#[test]
+fn the_trays_rim_stops_a_ball_that_rolls_far_and_a_held_pin_goes_back_upright() {
+    let cfg = RigConfig::default();
+    let [hx, hy] = cfg.tray_half_m;
+    let mut rolled = 0;
+    for seed in 0..40 {
+        let mut r = rig();
+        r.reset(seed, Some(ObjectKind::Ball));
+        let g = across(&r, 0.04, 0.03);
+        reach(&mut r, &g);
+        let out = close(&mut r);
+        assert!(!out.success);
+        let (_, pose) = r.world().expect("the ball");
+        let t = pose.translation.vector;
+        assert!(
+            (t.x - PRESENT_AT[0]).abs() <= hx + 1e-12 && (t.y - PRESENT_AT[1]).abs() <= hy + 1e-12,
+            "seed {seed}: the ball left the tray to {t}"
+        );
+        assert!((out.new_pose.translation.vector - t).norm() < 1e-12);
+        rolled += usize::from(out.displacement_m.norm() > 0.01);
+    }
+    assert!(rolled > 20, "the ball rolls: {rolled}/40");
+    // A pin lifted by its body is put back standing, whatever its tilt in the fingers.
+    for seed in 0..40 {
+        let mut r = rig();
+        r.reset(seed, Some(ObjectKind::Pin));
+        let g = across(&r, 0.06, 0.02);
+        reach(&mut r, &g);
+        if !close(&mut r).success {
+            continue;
+        }
+        r.gripper_written(open_count());
+        let (_, pose) = r.world().expect("the pin");
+        let up = pose.rotation * Vector3::z();
+        assert!(
+            (up - Vector3::z()).norm() < 1e-9,
+            "seed {seed}: put back tilted {up}"
+        );
+        assert!(pose.translation.vector.z.abs() < 1e-12);
+        return;
+    }
+    panic!("no pin grasp across its body succeeded in 40 seeds");
+}
