@@ -50,7 +50,10 @@ pub enum ExperimentKind {
 
 /// One kind or a list of kinds.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(untagged)]
+#[serde(
+    untagged,
+    expecting = "`kind` to be \"graspability\", \"coin\" or a list of them"
+)]
 pub enum Kinds {
     /// `kind = "coin"`.
     One(ExperimentKind),
@@ -423,7 +426,7 @@ mod tests {
         assert!(err(&MINIMAL.replace("seed = 1", "seed = \"one\"")).contains("seed"));
         assert!(
             err(&MINIMAL.replace("kind = \"coin\"", "kind = \"dice\""))
-                .contains("unknown variant `dice`")
+                .contains("`kind` to be \"graspability\", \"coin\" or a list of them")
         );
         assert!(
             err(&MINIMAL.replace("[coin]\n", "[coin]\nalpha = 1.5\n")).contains("`alpha` = 1.5")
@@ -458,9 +461,9 @@ mod tests {
                 .contains("twice")
         );
         assert!(
-            err(&MINIMAL.replace(
-                "kind = \"coin\"",
-                "kind = [\"graspability\", \"coin\"]\n[graspability]\nseeds = 0"
+            err(&format!(
+                "{}[graspability]\nseeds = 0\n",
+                MINIMAL.replace("kind = \"coin\"", "kind = [\"graspability\", \"coin\"]")
             ))
             .contains("[graspability] `seeds`")
         );

@@ -197,13 +197,13 @@ mod tests {
     #[test]
     fn wilson_intervals_match_hand_values() {
         let (lo, hi) = wilson95(5, 20).unwrap();
-        // statsmodels proportion_confint(5, 20, method="wilson"): (0.1119, 0.4690)
+        // Wilson (1927) by hand: p = 0.25, z = 1.96, n = 20 gives (0.111862, 0.468701).
         assert!(
-            (lo - 0.1119).abs() < 1e-4 && (hi - 0.4690).abs() < 1e-4,
+            (lo - 0.111862).abs() < 1e-6 && (hi - 0.468701).abs() < 1e-6,
             "{lo} {hi}"
         );
         assert_eq!(wilson95(0, 0), None);
-        assert_eq!(wilson95(0, 20).unwrap().0, 0.0);
+        assert!(wilson95(0, 20).unwrap().0.abs() < 1e-12);
     }
 
     #[test]

@@ -300,7 +300,7 @@ mod tests {
         let e = plan(&far, Approach::Side, 0).unwrap_err();
         assert!(
             e.to_string()
-                .starts_with("grasp: the grasp point is 0.461 m from the base"),
+                .starts_with("grasp: the grasp point is 0.460 m from the base"),
             "{e}"
         );
         // Top-down at 0.40 m: the wrist would be past upper arm + forearm already at the pre-grasp.

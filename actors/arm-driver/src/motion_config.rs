@@ -20,7 +20,8 @@ pub struct MotionConfig {
     /// \[I\] How far below a grasp pair the fingers close, m (they hold the faces below the
     /// outline the pair lies on).
     pub grasp_depth_m: f64,
-    /// \[I\] The lowest closing line the depth may give, m above the table.
+    /// \[I\] The lowest closing line the depth may give, m above the table (the fingertips
+    /// reach 14 mm below it: this keeps them 6 mm over the table).
     pub min_grasp_height_m: f64,
     /// \[I\] Spacing of the IK waypoints on the straight approach, lift and retreat, m.
     pub path_step_m: f64,
@@ -46,7 +47,7 @@ impl Default for MotionConfig {
             lift_height_m: 0.08,
             retreat_m: 0.06,
             grasp_depth_m: 0.015,
-            min_grasp_height_m: 0.01,
+            min_grasp_height_m: 0.02,
             path_step_m: 0.01,
             sweep_step_rad: 0.05,
             phi_tolerance_deg: 1.0,

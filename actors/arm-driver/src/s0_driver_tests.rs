@@ -92,7 +92,10 @@ fn a_reachable_cube_pair_reaches_then_lifts_then_homes() {
             assert!(m.duration_s > 0.0);
         }
         let slide = if action == 3 { 0.01 } else { 0.0 };
-        let want = Vector3::new(PRESENT_AT[0] + slide, PRESENT_AT[1], 0.025);
+        // The closing line runs the grasp depth below the pair, not below its floor.
+        let m_cfg = crate::motion_config::MotionConfig::default();
+        let z = (0.025 - m_cfg.grasp_depth_m).max(0.025f64.min(m_cfg.min_grasp_height_m));
+        let want = Vector3::new(PRESENT_AT[0] + slide, PRESENT_AT[1], z);
         let at = Vector3::new(m[1].tool_pose[0], m[1].tool_pose[1], m[1].tool_pose[2]);
         assert!((at - want).norm() < 1e-3, "grasp at {at:?}");
         assert_eq!(s.tool_pose, m[1].tool_pose);
@@ -103,10 +106,7 @@ fn a_reachable_cube_pair_reaches_then_lifts_then_homes() {
         assert_eq!(outcome(&s), Some(ArmOutcome::Reached), "{:?}", s.reason);
         let lift = d.backend().moves[before + 2];
         assert_eq!((lift.step, lift.approach), (S0Step::Lift, approach));
-        assert!(
-            (lift.tool_pose[2] - (0.025 + 0.08)).abs() < 2e-3,
-            "{lift:?}"
-        );
+        assert!((lift.tool_pose[2] - (z + 0.08)).abs() < 2e-3, "{lift:?}");
         assert_eq!(s.duration_s, lift.duration_s);
 
         let s = d.handle(&goal(3, S0Step::Home, action, pair));
