@@ -177,3 +177,33 @@ fn every_s0_rig_actor_is_its_own_process_and_ctrl_c_leaves_nothing() {
     assert_eq!(shm_left(&domain), Vec::<String>::new());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn live_pairs_come_from_algorithm_1_on_what_perception_sees() {
+    // pair_source = "live": grasp planning runs Algorithm 1 and the feasibility filter on the
+    // edge cloud perception publishes for the run's first frame; the run learns on those pairs.
+    let dir = scratch("s0-live");
+    let exp = dir.join("live.toml");
+    std::fs::write(
+        &exp,
+        "name = \"s0-live\"\nkind = \"graspability\"\nseed = 5\n\n[graspability]\n\
+         objects = [\"cube\"]\nseeds = 1\npair_source = \"live\"\nresolution = [320, 240]\n\n\
+         [[graspability.methods]]\nmethod = \"M3\"\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n",
+    )
+    .unwrap();
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let trials = check_journal(&dir.join("out"), 1);
+    assert!(trials >= 1);
+    let pairs: BTreeSet<u64> = journal(&dir.join("out"))
+        .iter()
+        .filter(|e| e["event"] == "trial")
+        .map(|e| e["pair"].as_u64().unwrap())
+        .collect();
+    assert!(!pairs.is_empty(), "trials name the live pairs they used");
+    // No fixture was used: the output holds no copy of one.
+    assert!(!dir.join("out/fixtures").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -28,17 +28,22 @@ const BUILT_IN_FIXTURES: [(ObjectKind, &str); 3] = [
 ];
 
 /// The folder grasp planning reads its fixtures from: the experiment's `fixtures_dir`, or the
-/// built-in fixtures written to `<out>/fixtures` (so the output records the pairs it used).
+/// built-in fixtures written to `<out>/fixtures` (so the output records the pairs it used;
+/// nothing is written for live pairs).
 pub fn fixtures_dir(g: &GraspabilitySettings, out: &Path) -> anyhow::Result<PathBuf> {
     if let Some(d) = &g.fixtures_dir {
         return Ok(d.clone());
     }
-    let dir = out.join("fixtures");
+    let dir = std::path::absolute(out.join("fixtures"))?;
+    if g.pair_source == PairSourceSetting::Live {
+        // Live runs plan their own pairs: no fixture is used, none is copied.
+        return Ok(dir);
+    }
     std::fs::create_dir_all(&dir)?;
     for (object, text) in BUILT_IN_FIXTURES {
         std::fs::write(dir.join(format!("{}.pairs.json", object.name())), text)?;
     }
-    Ok(std::path::absolute(dir)?)
+    Ok(dir)
 }
 
 /// An S0 rig's actors in start order, each with its JSON configuration.
