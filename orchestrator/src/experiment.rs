@@ -467,5 +467,19 @@ mod tests {
             ))
             .contains("[graspability] `seeds`")
         );
+        let s0 = |section: &str| {
+            err(&format!(
+                "{}{section}",
+                MINIMAL.replace("kind = \"coin\"", "kind = [\"graspability\", \"coin\"]")
+            ))
+        };
+        assert!(s0("[graspability]\nobjectz = [\"cube\"]\n").contains("unknown field `objectz`"));
+        assert!(s0("[graspability]\nobjects = [\"dice\"]\n").contains("unknown variant `dice`"));
+        assert!(s0("[[graspability.methods]]\nmethod = \"M5\"\n").contains("unknown variant `M5`"));
+        assert!(
+            s0("[[graspability.methods]]\nmethod = \"M4\"\ngamma_log_grid = { from = 1.0, to = 0.5, points = 3 }\n")
+                .contains("gamma_log_grid")
+        );
+        assert!(s0("[graspability]\nresolution = [8, 8]\n").contains("`resolution`"));
     }
 }
