@@ -16,7 +16,7 @@ use temper_runtime::frame_channel::{FrameReceiver, Point};
 use temper_runtime::slice_channel::{EDGES_PATH, SliceSender};
 use temper_runtime::{Actor, ActorArgs, Flow, Sender};
 
-use crate::{ObjectPercept, PerceptionConfig, Scene, perceive};
+use crate::{ObjectPercept, Perceiver, PerceptionConfig, Scene};
 
 /// The actor's configuration (JSON from `--config`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -124,6 +124,8 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     // The edge clouds before the percepts: a client that found the percepts finds them too.
     let edges = SliceSender::open(&actor, EDGES_PATH, INITIAL_EDGE_POINTS)?;
     let out = Sender::<ScenePerceptTopic>::open(&actor, Role::Serve)?;
+    // The frame's working buffers, kept across frames: no per-frame scratch allocation.
+    let mut perceiver = Perceiver::new();
     actor.serve(&[&frames], || {
         while let Some(frame) = frames.try_recv()? {
             let h = *frame.header();
@@ -131,7 +133,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 tracing::debug_span!("frame", trace = h.header.trace_id, seq = h.header.seq)
                     .entered();
             // Perceived in place: the points stay in the camera's shared memory.
-            let perceived = perceive(
+            let perceived = perceiver.perceive(
                 frame.points(),
                 h.width as usize,
                 h.height as usize,

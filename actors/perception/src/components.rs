@@ -10,7 +10,7 @@
 use crate::cloud::CloudView;
 
 /// The clusters of a frame.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct Components {
     /// Per pixel: 0 for no kept cluster, else 1 + the cluster's index in `clusters`.
     pub labels: Vec<u32>,
@@ -27,6 +27,38 @@ pub fn connected_components(
     distance_m: f64,
     min_points: usize,
 ) -> Components {
+    let mut out = Components::default();
+    connected_components_in(
+        &mut ComponentScratch::default(),
+        cloud,
+        excluded,
+        distance_m,
+        min_points,
+        &mut out,
+    );
+    out
+}
+
+/// [`connected_components`]'s working buffers, kept across frames.
+#[derive(Debug, Default, Clone)]
+pub struct ComponentScratch {
+    parent: Vec<usize>,
+    live: Vec<bool>,
+    group_of_root: Vec<u32>,
+    /// Every group of the frame (kept clusters are moved out to the result), and spare ones.
+    groups: Vec<Vec<usize>>,
+}
+
+/// [`connected_components`] into `out` (overwritten; its buffers are reused) with working
+/// buffers in `scratch`: no allocation once they have grown.
+pub fn connected_components_in(
+    scratch: &mut ComponentScratch,
+    cloud: CloudView<'_>,
+    excluded: &[bool],
+    distance_m: f64,
+    min_points: usize,
+    out: &mut Components,
+) {
     let (w, n) = (cloud.width(), cloud.len());
     let pts = cloud.points();
     let usable = |i: usize| cloud.valid(i).is_some() && !excluded.get(i).copied().unwrap_or(false);
@@ -37,8 +69,17 @@ pub fn connected_components(
             .sum();
         d2 <= distance_m * distance_m
     };
-    let mut sets = DisjointSets::new(n);
-    let mut live = vec![false; n];
+    let ComponentScratch {
+        parent,
+        live,
+        group_of_root,
+        groups,
+    } = scratch;
+    parent.clear();
+    parent.extend(0..n);
+    let mut sets = DisjointSets { parent };
+    live.clear();
+    live.resize(n, false);
     for i in 0..n {
         if !usable(i) {
             continue;
@@ -52,43 +93,44 @@ pub fn connected_components(
         }
     }
     // Group by root; roots are the smallest pixel of their set, so groups come in raster order.
-    let mut group_of_root = vec![u32::MAX; n];
-    let mut groups: Vec<Vec<usize>> = Vec::new();
+    group_of_root.clear();
+    group_of_root.resize(n, u32::MAX);
+    // The previous result's clusters become spare groups.
+    groups.append(&mut out.clusters);
+    let mut used = 0usize;
     for i in (0..n).filter(|&i| live[i]) {
         let root = sets.find(i);
         if group_of_root[root] == u32::MAX {
-            group_of_root[root] = groups.len() as u32;
-            groups.push(Vec::new());
+            group_of_root[root] = used as u32;
+            if used == groups.len() {
+                groups.push(Vec::new());
+            }
+            groups[used].clear();
+            used += 1;
         }
         groups[group_of_root[root] as usize].push(i);
     }
-    groups.retain(|g| g.len() >= min_points);
-    // Stable sort: equal sizes keep raster order of their first pixel.
-    groups.sort_by_key(|g| std::cmp::Reverse(g.len()));
-    let mut labels = vec![0u32; n];
-    for (k, g) in groups.iter().enumerate() {
+    // Stable sort: kept groups first, largest first; equal sizes keep raster order of their
+    // first pixel.
+    let active = &mut groups[..used];
+    active.sort_by_key(|g| (g.len() < min_points, std::cmp::Reverse(g.len())));
+    let kept = active.iter().take_while(|g| g.len() >= min_points).count();
+    out.clusters.extend(groups.drain(..kept));
+    out.labels.clear();
+    out.labels.resize(n, 0);
+    for (k, g) in out.clusters.iter().enumerate() {
         for &i in g {
-            labels[i] = k as u32 + 1;
+            out.labels[i] = k as u32 + 1;
         }
-    }
-    Components {
-        labels,
-        clusters: groups,
     }
 }
 
 /// Union-find over pixel indices; the root of a set is always its smallest member.
-struct DisjointSets {
-    parent: Vec<usize>,
+struct DisjointSets<'a> {
+    parent: &'a mut Vec<usize>,
 }
 
-impl DisjointSets {
-    fn new(n: usize) -> Self {
-        Self {
-            parent: (0..n).collect(),
-        }
-    }
-
+impl DisjointSets<'_> {
     fn find(&mut self, mut i: usize) -> usize {
         while self.parent[i] != i {
             // Path halving.

@@ -22,6 +22,10 @@ use crate::cloud::{CloudView, to_f64};
 use crate::config::EdgeConfig;
 use crate::pca;
 
+mod window_sums;
+
+pub use window_sums::WindowSums;
+
 /// Why a pixel is an edge.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum EdgeKind {
@@ -56,17 +60,46 @@ pub fn cluster_edges(
     cfg: &EdgeConfig,
 ) -> Vec<(usize, EdgeKind)> {
     let mut out = Vec::new();
+    cluster_edges_into(
+        &mut WindowSums::default(),
+        cloud,
+        labels,
+        label,
+        pixels,
+        cfg,
+        &mut out,
+    );
+    out
+}
+
+/// [`cluster_edges`] into `out` (cleared first), with the summed-area table in `sums` reused
+/// (no allocation once the buffers have grown to the largest cluster).
+pub fn cluster_edges_into(
+    sums: &mut WindowSums,
+    cloud: CloudView<'_>,
+    labels: &[u32],
+    label: u32,
+    pixels: &[usize],
+    cfg: &EdgeConfig,
+    out: &mut Vec<(usize, EdgeKind)>,
+) {
+    out.clear();
+    let radius = cfg.curvature_radius_px;
+    if cfg.high_curvature {
+        sums.build(cloud, labels, label, pixels, radius);
+    }
+    let (w, h) = (cloud.width(), cloud.height());
     for &i in pixels {
         if is_occluding(cloud, i, cfg.depth_discontinuity) {
             out.push((i, EdgeKind::Occluding));
         } else if cfg.high_curvature
-            && curvature(cloud, labels, label, i, cfg.curvature_radius_px)
+            && sums
+                .curvature(w, h, i, radius, MIN_CURVATURE_POINTS)
                 .is_some_and(|c| c > cfg.curvature_threshold)
         {
             out.push((i, EdgeKind::HighCurvature));
         }
     }
-    out
 }
 
 /// True if pixel `i` is valid and the nearer side of a depth jump to an 8-neighbour.

@@ -44,5 +44,6 @@ pub use config::PerceptionConfig;
 pub use describe::describe;
 pub use error::PerceptionError;
 pub use scene::{
-    ObjectPercept, Scene, TablePlane, corresponding, displacement_cm, nearest_object, perceive,
+    ObjectPercept, Perceiver, Scene, TablePlane, corresponding, displacement_cm, nearest_object,
+    perceive,
 };

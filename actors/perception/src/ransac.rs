@@ -91,9 +91,39 @@ pub struct PlaneFit {
 /// Errors: [`PerceptionError::TooFewFinitePoints`] with fewer than 3 valid points,
 /// [`PerceptionError::NoPlane`] if every sample was degenerate.
 pub fn fit_plane(cloud: CloudView<'_>, cfg: &TableConfig) -> Result<PlaneFit, PerceptionError> {
-    let (pixels, points): (Vec<usize>, Vec<Point3<f64>>) = (0..cloud.len())
-        .filter_map(|i| cloud.valid(i).map(|p| (i, to_f64(p))))
-        .unzip();
+    fit_plane_in(&mut PlaneScratch::default(), cloud, cfg, Vec::new())
+}
+
+/// The valid points of a frame and their pixels: [`fit_plane_in`]'s buffers, kept across frames.
+#[derive(Debug, Default, Clone)]
+pub struct PlaneScratch {
+    pixels: Vec<usize>,
+    points: Vec<Point3<f64>>,
+    model_inliers: Vec<usize>,
+}
+
+/// [`fit_plane`] with its buffers in `scratch` and the inliers written into `inliers` (cleared
+/// first; pass a previous fit's to reuse it): no allocation once they have grown.
+pub fn fit_plane_in(
+    scratch: &mut PlaneScratch,
+    cloud: CloudView<'_>,
+    cfg: &TableConfig,
+    mut inliers: Vec<usize>,
+) -> Result<PlaneFit, PerceptionError> {
+    let PlaneScratch {
+        pixels,
+        points,
+        model_inliers,
+    } = scratch;
+    pixels.clear();
+    points.clear();
+    for i in 0..cloud.len() {
+        if let Some(p) = cloud.valid(i) {
+            pixels.push(i);
+            points.push(to_f64(p));
+        }
+    }
+    let (pixels, points) = (&*pixels, &*points);
     let n = points.len();
     if n < 3 {
         return Err(PerceptionError::TooFewFinitePoints {
@@ -136,12 +166,11 @@ pub fn fit_plane(cloud: CloudView<'_>, cfg: &TableConfig) -> Result<PlaneFit, Pe
     let Some((model, _)) = best else {
         return Err(PerceptionError::NoPlane { degenerate });
     };
-    let select = |plane: &Plane| -> Vec<usize> {
-        (0..n)
-            .filter(|&i| plane.signed_distance(&points[i]).abs() < threshold)
-            .collect()
+    let select = |plane: &Plane, out: &mut Vec<usize>| {
+        out.clear();
+        out.extend((0..n).filter(|&i| plane.signed_distance(&points[i]).abs() < threshold));
     };
-    let model_inliers = select(&model);
+    select(&model, model_inliers);
     // Least-squares refinement; keep the sampled model if the inliers are degenerate.
     let refined = pca::principal(model_inliers.iter().map(|&i| points[i]))
         .filter(|pc| pc.count >= 3)
@@ -151,7 +180,8 @@ pub fn fit_plane(cloud: CloudView<'_>, cfg: &TableConfig) -> Result<PlaneFit, Pe
         })
         .unwrap_or(model)
         .facing_camera();
-    let inliers = select(&refined).into_iter().map(|i| pixels[i]).collect();
+    select(&refined, &mut inliers);
+    inliers.iter_mut().for_each(|i| *i = pixels[*i]);
     Ok(PlaneFit {
         plane: refined,
         inliers,

@@ -14,11 +14,11 @@
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::cloud::{CloudView, to_f64};
-use crate::components::connected_components;
+use crate::components::{ComponentScratch, Components, connected_components_in};
 use crate::config::{PerceptionConfig, scale_to_resolution};
-use crate::edges::{EdgeKind, cluster_edges};
+use crate::edges::{EdgeKind, WindowSums, cluster_edges_into};
 use crate::error::PerceptionError;
-use crate::ransac::fit_plane;
+use crate::ransac::{PlaneScratch, fit_plane_in};
 use crate::table_frame::table_frame;
 
 /// The table plane in the camera frame: `normal · p + d = 0`, normal towards the camera.
@@ -74,65 +74,121 @@ pub struct Scene {
 
 /// Perceives one organized frame: `points` row-major, `width × height`, camera optical frame,
 /// NaN for invalid pixels (borrowed as is, e.g. straight from a shared-memory sample).
+///
+/// Uses a [`Perceiver`] kept per thread, so repeated calls do not allocate its working buffers
+/// again (they stay allocated for the thread's lifetime); a caller can keep its own instead.
 pub fn perceive(
     points: &[[f32; 3]],
     width: usize,
     height: usize,
     config: &PerceptionConfig,
 ) -> Result<Scene, PerceptionError> {
-    config.validate()?;
-    let cloud = CloudView::new(points, width, height)?;
-    // SPEC §1 step 2: the table.
-    let fit = fit_plane(cloud, &config.table)?;
-    let needed = scale_to_resolution(config.table.min_table_points, cloud.len());
-    if fit.inliers.len() < needed {
-        return Err(PerceptionError::NoTable {
-            inliers: fit.inliers.len(),
-            needed,
-        });
+    thread_local! {
+        static PERCEIVER: std::cell::RefCell<Perceiver> = std::cell::RefCell::default();
     }
-    let table_centroid = centroid(cloud, &fit.inliers);
-    let camera_to_table = table_frame(&fit.plane, &table_centroid);
-    // Step 3: objects are the clusters of what is not table.
-    let mut excluded = vec![false; cloud.len()];
-    for &i in &fit.inliers {
-        excluded[i] = true;
+    PERCEIVER.with(|p| match p.try_borrow_mut() {
+        Ok(mut p) => p.perceive(points, width, height, config),
+        // Not reachable (perceiving calls nothing that perceives), but never a panic.
+        Err(_) => Perceiver::new().perceive(points, width, height, config),
+    })
+}
+
+/// [`perceive`] with its per-frame working buffers (≈ 15 MB at 640×480) kept across frames:
+/// once they have grown, a frame allocates only its [`Scene`].
+#[derive(Debug, Default, Clone)]
+pub struct Perceiver {
+    plane: PlaneScratch,
+    inliers: Vec<usize>,
+    excluded: Vec<bool>,
+    components: ComponentScratch,
+    comps: Components,
+    sums: WindowSums,
+    edges: Vec<(usize, EdgeKind)>,
+}
+
+impl Perceiver {
+    /// A perceiver with empty buffers (they grow on the first frame).
+    pub fn new() -> Self {
+        Self::default()
     }
-    let min_points = scale_to_resolution(config.clusters.min_cluster_points, cloud.len());
-    let comps = connected_components(cloud, &excluded, config.clusters.distance_m, min_points);
-    let objects = comps
-        .clusters
-        .iter()
-        .enumerate()
-        .map(|(k, pixels)| {
+
+    /// Perceives one frame like [`perceive`], reusing this perceiver's buffers.
+    pub fn perceive(
+        &mut self,
+        points: &[[f32; 3]],
+        width: usize,
+        height: usize,
+        config: &PerceptionConfig,
+    ) -> Result<Scene, PerceptionError> {
+        config.validate()?;
+        let cloud = CloudView::new(points, width, height)?;
+        // SPEC §1 step 2: the table.
+        let inliers = std::mem::take(&mut self.inliers);
+        let fit = fit_plane_in(&mut self.plane, cloud, &config.table, inliers)?;
+        let needed = scale_to_resolution(config.table.min_table_points, cloud.len());
+        if fit.inliers.len() < needed {
+            let inliers = fit.inliers.len();
+            self.inliers = fit.inliers;
+            return Err(PerceptionError::NoTable { inliers, needed });
+        }
+        let table_centroid = centroid(cloud, &fit.inliers);
+        let camera_to_table = table_frame(&fit.plane, &table_centroid);
+        // Step 3: objects are the clusters of what is not table.
+        self.excluded.clear();
+        self.excluded.resize(cloud.len(), false);
+        for &i in &fit.inliers {
+            self.excluded[i] = true;
+        }
+        let min_points = scale_to_resolution(config.clusters.min_cluster_points, cloud.len());
+        connected_components_in(
+            &mut self.components,
+            cloud,
+            &self.excluded,
+            config.clusters.distance_m,
+            min_points,
+            &mut self.comps,
+        );
+        let mut objects = Vec::with_capacity(self.comps.clusters.len());
+        for (k, pixels) in self.comps.clusters.iter().enumerate() {
             // Steps 4–5: μ, extent and H of the cluster.
-            let edges = cluster_edges(cloud, &comps.labels, k as u32 + 1, pixels, &config.edges);
-            object(cloud, pixels, &edges, &camera_to_table)
-        })
-        // Table inliers are excluded, so a cluster's points are ≥ 1 threshold off the plane:
-        // max.z < 0 means all of it is under the table top.
-        .filter(|o| !config.clusters.drop_below_table || o.max.z >= 0.0)
-        .collect();
-    let valid_points = (0..cloud.len())
-        .filter(|&i| cloud.valid(i).is_some())
-        .count();
-    let scene = Scene {
-        table: TablePlane {
-            normal: fit.plane.normal,
-            d: fit.plane.d,
-            inliers: fit.inliers.len(),
-        },
-        camera_to_table,
-        objects,
-        valid_points,
-    };
-    tracing::debug!(
-        inliers = scene.table.inliers,
-        iterations = fit.iterations,
-        objects = scene.objects.len(),
-        "perceived a frame"
-    );
-    Ok(scene)
+            cluster_edges_into(
+                &mut self.sums,
+                cloud,
+                &self.comps.labels,
+                k as u32 + 1,
+                pixels,
+                &config.edges,
+                &mut self.edges,
+            );
+            let o = object(cloud, pixels, &self.edges, &camera_to_table);
+            // Table inliers are excluded, so a cluster's points are ≥ 1 threshold off the
+            // plane: max.z < 0 means all of it is under the table top.
+            if !config.clusters.drop_below_table || o.max.z >= 0.0 {
+                objects.push(o);
+            }
+        }
+        let valid_points = (0..cloud.len())
+            .filter(|&i| cloud.valid(i).is_some())
+            .count();
+        let scene = Scene {
+            table: TablePlane {
+                normal: fit.plane.normal,
+                d: fit.plane.d,
+                inliers: fit.inliers.len(),
+            },
+            camera_to_table,
+            objects,
+            valid_points,
+        };
+        self.inliers = fit.inliers;
+        tracing::debug!(
+            inliers = scene.table.inliers,
+            iterations = fit.iterations,
+            objects = scene.objects.len(),
+            "perceived a frame"
+        );
+        Ok(scene)
+    }
 }
 
 /// Mean of the (valid) points at `pixels`, camera frame.

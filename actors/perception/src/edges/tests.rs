@@ -191,3 +191,98 @@ fn curvature_needs_enough_same_cluster_points() {
     let flat = curvature(c.view(), &[1; 30], 1, 20, 1).unwrap();
     assert!(flat < 1e-9, "{flat}");
 }
+
+/// The largest difference between the summed-area curvature and the direct window PCA over
+/// the pixels of `pixels`, and how many pixels had an estimate (both must agree on which).
+fn fast_vs_direct(
+    cloud: crate::cloud::CloudView<'_>,
+    labels: &[u32],
+    label: u32,
+    pixels: &[usize],
+    radius: usize,
+) -> (f64, usize) {
+    let mut sums = WindowSums::default();
+    sums.build(cloud, labels, label, pixels, radius);
+    let (mut worst, mut estimated) = (0.0f64, 0);
+    for &i in pixels {
+        let fast = sums.curvature(
+            cloud.width(),
+            cloud.height(),
+            i,
+            radius,
+            MIN_CURVATURE_POINTS,
+        );
+        let direct = curvature(cloud, labels, label, i, radius);
+        assert_eq!(fast.is_some(), direct.is_some(), "pixel {i}");
+        if let (Some(f), Some(d)) = (fast, direct) {
+            worst = worst.max((f - d).abs());
+            estimated += 1;
+        }
+    }
+    (worst, estimated)
+}
+
+/// Tolerance of the summed-area curvature against the direct window PCA (curvature is in
+/// [0, 1/3]; thresholds are ~0.06).
+const FAST_CURVATURE_TOLERANCE: f64 = 1e-9;
+
+#[test]
+fn fast_curvature_equals_the_direct_window_pca() {
+    // The noisy, quantised S0 cube: creases, faces and the silhouette, at ~1 m from the camera.
+    for radius in [1, 2, 5] {
+        let (_, r, cc) = cube(Some(31), true);
+        let (worst, n) = fast_vs_direct(r.cloud.view(), &cc.labels, 1, &cc.clusters[0], radius);
+        assert!(n > 1000, "{n}");
+        assert!(worst < FAST_CURVATURE_TOLERANCE, "r = {radius}: {worst}");
+    }
+    // A random 40×30 cloud 1 m away with NaNs and three interleaved labels, so windows are cut
+    // by other clusters, invalid pixels and the image border.
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+    let (w, h) = (40usize, 30usize);
+    let pts: Vec<[f32; 3]> = (0..w * h)
+        .map(|i| {
+            if rng.random::<f64>() < 0.1 {
+                [f32::NAN; 3]
+            } else {
+                let (r, c) = ((i / w) as f32, (i % w) as f32);
+                let z = 1.0 + 0.01 * rng.random::<f32>() + 0.002 * c;
+                [c * 0.002 * z, r * 0.002 * z, z]
+            }
+        })
+        .collect();
+    let cloud = OrganizedCloud::new(w, h, pts).unwrap();
+    let labels: Vec<u32> = (0..w * h)
+        .map(|i| ((i / w) / 7 + (i % w) / 9) as u32 % 3)
+        .collect();
+    for label in 0..3 {
+        let pixels: Vec<usize> = (0..w * h).filter(|&i| labels[i] == label).collect();
+        for radius in [1, 3, 5] {
+            let (worst, n) = fast_vs_direct(cloud.view(), &labels, label, &pixels, radius);
+            assert!(n > 20, "{n}");
+            assert!(
+                worst < FAST_CURVATURE_TOLERANCE,
+                "label {label}, r = {radius}: {worst}"
+            );
+        }
+    }
+}
+
+#[test]
+fn closed_form_curvature_matches_the_eigen_decomposition() {
+    use nalgebra::{Matrix3, SymmetricEigen};
+    for cov in [
+        [1.0, 0.0, 0.0, 2.0, 0.0, 3.0],
+        [2.0, 0.5, -0.3, 1.0, 0.2, 1e-6],
+        [1.0, 1.0, 1.0, 1.0, 1.0, 1.0],
+        [1e-5, 2e-6, 1e-7, 3e-5, -4e-6, 2e-8],
+    ] {
+        let [xx, xy, xz, yy, yz, zz] = cov;
+        let m: Matrix3<f64> = Matrix3::new(xx, xy, xz, xy, yy, yz, xz, yz, zz);
+        let e = SymmetricEigen::new(m).eigenvalues;
+        let want = e.min().max(0.0) / e.sum();
+        let got = window_sums::surface_curvature(cov);
+        assert!((got - want).abs() < 1e-12, "{cov:?}: {got} vs {want}");
+    }
+    assert_eq!(window_sums::surface_curvature([0.0; 6]), 0.0);
+}
