@@ -157,10 +157,14 @@ impl PlacedSolid<'_> {
     /// side from within (a back face); it is then cast again from an origin moved 10 µm aside.
     pub fn cast_ray_f32(&self, origin: [f32; 3], dir: [f32; 3], max: f32) -> Option<RayHit> {
         let (origin, dir) = (Vector::from_array(origin), Vector::from_array(dir));
-        let aside = dir.any_orthonormal_vector() * 1e-5;
         let mut hit = None;
         for attempt in 0..3u8 {
-            let ray = Ray::new(origin + aside * f32::from(attempt), dir);
+            // The aside vector costs a division: only retries need it.
+            let from = match attempt {
+                0 => origin,
+                _ => origin + dir.any_orthonormal_vector() * 1e-5 * f32::from(attempt),
+            };
+            let ray = Ray::new(from, dir);
             hit = self
                 .shape
                 .cast_ray_and_get_normal(&self.pose, &ray, max, true);

@@ -16,8 +16,13 @@
 //! meet an object before the point. Only pixels whose projector-image position falls inside
 //! an object's projector-image bounding box are candidates; the table cannot shadow the scene.
 //!
-//! **Cost.** Table hits are analytic. An object is ray-cast only for pixels inside its
-//! projected bounding box. Buffers are reused by [`render_into`].
+//! **Cost.** A row at a time: table hits are analytic; an object is ray-cast only for the
+//! row's pixels inside its projected bounding box whose ray meets its world AABB (grown by
+//! 1 mm, so culling never changes a hit); a projector ray is cast only from rows inside the
+//! object's projector-image box, for points behind its nearest corner whose segment meets that
+//! AABB. Then the sensor model runs over the row in order. Culling changes no bit of the
+//! frame (`render_tests` checks it against an uncull reference). Buffers are reused by
+//! [`render_into`].
 
 use nalgebra::{Point3, Vector3};
 use rand::SeedableRng;
@@ -97,10 +102,6 @@ impl PixelBox {
         u: (f64::NEG_INFINITY, f64::INFINITY),
         v: (f64::NEG_INFINITY, f64::INFINITY),
     };
-
-    fn contains(&self, u: f64, v: f64) -> bool {
-        u >= self.u.0 && u <= self.u.1 && v >= self.v.0 && v <= self.v.1
-    }
 }
 
 /// The image box of a world AABB seen by a pinhole at `eye_cam` (optical-frame offset of the
@@ -201,7 +202,8 @@ pub fn render(
     frame
 }
 
-/// [`render`] into a reused frame (no allocation once the buffers have the image's size).
+/// [`render`] into a reused frame (no allocation once the buffers have the image's size,
+/// apart from a few per-frame scratch rows).
 pub fn render_into(
     frame: &mut Frame,
     objects: &[SceneObject],
@@ -211,99 +213,113 @@ pub fn render_into(
     noise_seed: u64,
 ) {
     let i = camera.intrinsics;
-    let (w, h) = (i.width, i.height);
-    let n = (w as usize) * (h as usize);
-    frame.width = w;
-    frame.height = h;
+    let (w, h) = (i.width as usize, i.height as usize);
+    frame.width = i.width;
+    frame.height = i.height;
     // Every pixel is written below; resizing only allocates on the first frame of a size.
-    frame.points.resize(n, [f32::NAN; 3]);
-    frame.labels.resize(n, LABEL_NONE);
+    frame.points.resize(w * h, [f32::NAN; 3]);
+    frame.labels.resize(w * h, LABEL_NONE);
 
     let rot = camera.pose.rotation.to_rotation_matrix();
-    let (cx_w, cy_w, cz_w) = (
-        rot.matrix().column(0).into_owned(),
-        rot.matrix().column(1).into_owned(),
-        rot.matrix().column(2).into_owned(),
-    );
+    let axes = Axes {
+        x: rot.matrix().column(0).into_owned(),
+        y: rot.matrix().column(1).into_owned(),
+        z: rot.matrix().column(2).into_owned(),
+    };
     let eye = camera.pose.translation.vector;
     let baseline = Vector3::new(cfg.projector_baseline_m, 0.0, 0.0);
     let projector = camera.pose * Point3::from(baseline);
-    let solids: Vec<PlacedSolid<'_>> = objects.iter().map(SceneObject::ray_solid).collect();
-    let boxes: Vec<PixelBox> = solids
+    let culled: Vec<Culled<'_>> = objects
         .iter()
-        .map(|s| project_box(camera, &Vector3::zeros(), s.aabb()))
-        .collect();
-    let shadow_boxes: Vec<PixelBox> = solids
-        .iter()
-        .map(|s| project_box(camera, &baseline, s.aabb()))
-        .collect();
-    // A point can only be shadowed by an object nearer to the projector than itself.
-    let shadow_near: Vec<f64> = solids
-        .iter()
-        .map(|s| nearest_depth(camera, &baseline, s.aabb()))
+        .map(|o| Culled::new(o.ray_solid(), camera, &baseline, w))
         .collect();
     let (eye32, proj32) = (f32s(&eye), f32s(&projector.coords));
     let mut noise = NormalStream::new(ChaCha8Rng::seed_from_u64(noise_seed));
 
-    let cols: Vec<f64> = (0..w).map(|u| (f64::from(u) - i.cx) / i.fx).collect();
+    let cols: Vec<f64> = (0..w).map(|u| (u as f64 - i.cx) / i.fx).collect();
     let levels = Levels::new(i.min_range_m, i.max_range_m);
-    const INVALID: ([f32; 3], u8) = ([f32::NAN; 3], LABEL_NONE);
-    for v in 0..h {
-        let b = (f64::from(v) - i.cy) / i.fy;
-        let row = cz_w + cy_w * b;
-        let vf = f64::from(v);
-        for (u, &a) in cols.iter().enumerate() {
+    let mut depths = vec![f64::INFINITY; w];
+    let mut labels = vec![LABEL_NONE; w];
+    const INVALID: [f32; 3] = [f32::NAN; 3];
+    let rows = frame
+        .points
+        .chunks_exact_mut(w)
+        .zip(frame.labels.chunks_exact_mut(w));
+    for (v, (out_points, out_labels)) in rows.enumerate() {
+        let (vf, b) = (v as f64, (v as f64 - i.cy) / i.fy);
+        let row = axes.z + axes.y * b;
+        // The table: an analytic plane, for every pixel of the row.
+        for ((&a, depth), label) in cols.iter().zip(&mut depths).zip(&mut labels) {
             // World direction of the ray scaled so that its optical-frame z is 1: t = depth.
-            let d = row + cx_w * a;
-            let mut depth = f64::INFINITY;
-            let mut label = LABEL_NONE;
-            if d.z < 0.0 {
-                let t = -eye.z / d.z;
-                if table.contains_xy(eye.x + d.x * t, eye.y + d.y * t) {
-                    depth = t;
-                    label = LABEL_TABLE;
+            let d = row + axes.x * a;
+            let t = -eye.z / d.z;
+            let on_table = d.z < 0.0 && table.contains_xy(eye.x + d.x * t, eye.y + d.y * t);
+            (*depth, *label) = if on_table {
+                (t, LABEL_TABLE)
+            } else {
+                (f64::INFINITY, LABEL_NONE)
+            };
+        }
+        // The objects: exact casts, only for the pixels of the row inside their image box.
+        for (k, c) in culled.iter().enumerate() {
+            if !(vf >= c.image.v.0 && vf <= c.image.v.1) {
+                continue;
+            }
+            for u in c.columns.clone() {
+                let d = row + axes.x * cols[u];
+                let max = if depths[u].is_finite() {
+                    depths[u] as f32
+                } else {
+                    10.0
+                };
+                // Most of the box's pixels see past the object: the slab test is cheaper.
+                if !c.segment_meets_box(&eye, &d, f64::from(max)) {
+                    continue;
+                }
+                if let Some(hit) = c.solid.cast_ray_f32(eye32, f32s(&d), max)
+                    && hit.distance < depths[u]
+                {
+                    depths[u] = hit.distance;
+                    labels[u] = LABEL_OBJECT0.saturating_add(k as u8);
                 }
             }
-            let uf = u as f64;
-            for (k, s) in solids.iter().enumerate() {
-                if boxes[k].contains(uf, vf) {
-                    let max = if depth.is_finite() {
-                        depth as f32
-                    } else {
-                        10.0
-                    };
-                    if let Some(hit) = s.cast_ray_f32(eye32, f32s(&d), max)
-                        && hit.distance < depth
+        }
+        if cfg.projector_shadows {
+            // The point in the projector's frame (camera axes, origin moved by the baseline):
+            // its image row is the pixel's, so a whole row misses an object's projector box.
+            let pv = i.fy * b + i.cy;
+            for c in culled
+                .iter()
+                .filter(|c| pv >= c.shadow.v.0 && pv <= c.shadow.v.1)
+            {
+                for (u, &a) in cols.iter().enumerate() {
+                    let depth = depths[u];
+                    // A point can only be shadowed by an object nearer to the projector.
+                    if labels[u] == LABEL_NONE || depth <= c.near {
+                        continue;
+                    }
+                    let pu = i.fx * (a - cfg.projector_baseline_m / depth) + i.cx;
+                    if !(pu >= c.shadow.u.0 && pu <= c.shadow.u.1) {
+                        continue;
+                    }
+                    let to_point = eye + (row + axes.x * a) * depth - projector.coords;
+                    let margin = 1.0 - 1e-3 / to_point.norm().max(1e-3);
+                    if c.segment_meets_box(&projector.coords, &to_point, 1.0)
+                        && c.solid.hits_ray_f32(proj32, f32s(&to_point), margin as f32)
                     {
-                        depth = hit.distance;
-                        label = LABEL_OBJECT0.saturating_add(k as u8);
+                        labels[u] = LABEL_NONE;
                     }
                 }
             }
-            let idx = (v as usize) * (w as usize) + u;
-            (frame.points[idx], frame.labels[idx]) = INVALID;
+        }
+        // The sensor model, in row-major order: one noise draw per valid pixel.
+        let pixels = out_points.iter_mut().zip(out_labels.iter_mut());
+        for (((point, out_label), (&a, &depth)), &label) in
+            pixels.zip(cols.iter().zip(&depths)).zip(&labels)
+        {
+            (*point, *out_label) = (INVALID, LABEL_NONE);
             if label == LABEL_NONE {
                 continue;
-            }
-            if cfg.projector_shadows && !shadow_boxes.is_empty() {
-                // The point in the projector's frame (camera axes, origin moved by the baseline).
-                let pu = i.fx * (a - cfg.projector_baseline_m / depth) + i.cx;
-                let pv = i.fy * b + i.cy;
-                let shadowed =
-                    solids
-                        .iter()
-                        .zip(&shadow_boxes)
-                        .zip(&shadow_near)
-                        .any(|((s, sb), &near)| {
-                            depth > near && sb.contains(pu, pv) && {
-                                let to_point = eye + d * depth - projector.coords;
-                                let margin = 1.0 - 1e-3 / to_point.norm().max(1e-3);
-                                s.hits_ray_f32(proj32, f32s(&to_point), margin as f32)
-                            }
-                        });
-                if shadowed {
-                    continue;
-                }
             }
             let mut z = depth;
             if cfg.axial_noise {
@@ -315,8 +331,67 @@ pub fn render_into(
             if !(z >= i.min_range_m && z <= i.max_range_m) {
                 continue;
             }
-            frame.points[idx] = [(a * z) as f32, (b * z) as f32, z as f32];
-            frame.labels[idx] = label;
+            *point = [(a * z) as f32, (b * z) as f32, z as f32];
+            *out_label = label;
         }
+    }
+}
+
+/// The camera's axes in the world (the rotation's columns).
+struct Axes {
+    x: Vector3<f64>,
+    y: Vector3<f64>,
+    z: Vector3<f64>,
+}
+
+/// One object prepared for culling: its image boxes from the eye and from the projector.
+struct Culled<'a> {
+    solid: PlacedSolid<'a>,
+    /// Its world AABB grown by 1 mm, so that a segment missing it cannot reach the solid
+    /// whatever f32 rounding parry's own test sees.
+    grown: (Vector3<f64>, Vector3<f64>),
+    image: PixelBox,
+    /// The pixel columns inside `image`: integer u with lo ≤ u ≤ hi.
+    columns: std::ops::Range<usize>,
+    shadow: PixelBox,
+    near: f64,
+}
+
+impl<'a> Culled<'a> {
+    fn new(solid: PlacedSolid<'a>, cam: &DepthCamera, baseline: &Vector3<f64>, w: usize) -> Self {
+        let aabb = solid.aabb();
+        let image = project_box(cam, &Vector3::zeros(), aabb);
+        // Clamped in f64 before the (saturating) casts, so infinite bounds are safe.
+        let lo = image.u.0.ceil().max(0.0);
+        let hi = (image.u.1.floor() + 1.0).min(w as f64);
+        let columns = lo as usize..(hi.max(lo) as usize);
+        let grow = Vector3::repeat(1e-3);
+        Self {
+            solid,
+            grown: (aabb.0.coords - grow, aabb.1.coords + grow),
+            image,
+            columns,
+            shadow: project_box(cam, baseline, aabb),
+            near: nearest_depth(cam, baseline, aabb),
+        }
+    }
+
+    /// Whether the segment `origin + s·dir`, 0 ≤ s ≤ `end`, meets the grown AABB (slab test).
+    fn segment_meets_box(&self, origin: &Vector3<f64>, dir: &Vector3<f64>, end: f64) -> bool {
+        let (lo, hi) = &self.grown;
+        let (mut enter, mut leave) = (0.0f64, end);
+        for k in 0..3 {
+            if dir[k].abs() < 1e-12 {
+                if origin[k] < lo[k] || origin[k] > hi[k] {
+                    return false;
+                }
+                continue;
+            }
+            let inv = 1.0 / dir[k];
+            let (a, b) = ((lo[k] - origin[k]) * inv, (hi[k] - origin[k]) * inv);
+            enter = enter.max(a.min(b));
+            leave = leave.min(a.max(b));
+        }
+        enter <= leave
     }
 }

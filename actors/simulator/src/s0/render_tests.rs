@@ -1,11 +1,13 @@
 //! The renderer against analytic values: the table's depth, determinism, noise, shadows.
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
+use rand::SeedableRng;
 use temper_protocol::s0_world::{ObjectKind, XTION, axial_noise_sigma, depth_step};
 
 use super::camera::DepthCamera;
+use super::depth_noise::NormalStream;
 use super::ground_truth::{ground_truth, table_plane};
-use super::render::{LABEL_NONE, LABEL_OBJECT0, LABEL_TABLE, RenderConfig, render};
+use super::render::{Frame, LABEL_NONE, LABEL_OBJECT0, LABEL_TABLE, RenderConfig, render};
 use super::scene::{Bodies, SceneObject, TABLE, presented_pose};
 
 fn scene(kind: ObjectKind) -> Vec<SceneObject> {
@@ -165,6 +167,118 @@ fn a_half_resolution_camera_sees_the_same_table() {
     assert_eq!(f.points.len(), 320 * 240);
     let p = f.points[(120 * 320 + 160) as usize];
     assert!((f64::from(p[2]) - table_depth(&half, 160, 120)).abs() < 1e-5);
+}
+
+/// The renderer without any culling, for reference: every pixel's ray is cast against every
+/// object and every valid pixel's projector ray tested against every object, with the same
+/// arithmetic as the renderer so that the frames agree bit for bit.
+fn render_uncull(
+    objects: &[SceneObject],
+    cam: &DepthCamera,
+    cfg: &RenderConfig,
+    seed: u64,
+) -> Frame {
+    let i = cam.intrinsics;
+    let rot = cam.pose.rotation.to_rotation_matrix();
+    let m = rot.matrix();
+    let (x, y, zc) = (
+        m.column(0).into_owned(),
+        m.column(1).into_owned(),
+        m.column(2).into_owned(),
+    );
+    let eye = cam.pose.translation.vector;
+    let projector = cam.pose * Point3::new(cfg.projector_baseline_m, 0.0, 0.0);
+    let f32s = |v: &Vector3<f64>| [v.x as f32, v.y as f32, v.z as f32];
+    let step = depth_step(1.0);
+    let mut noise = NormalStream::new(rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+    let mut f = Frame {
+        width: i.width,
+        height: i.height,
+        ..Frame::default()
+    };
+    for v in 0..i.height {
+        let b = (f64::from(v) - i.cy) / i.fy;
+        let row = zc + y * b;
+        for u in 0..i.width {
+            let a = (f64::from(u) - i.cx) / i.fx;
+            let d = row + x * a;
+            let (mut depth, mut label) = (f64::INFINITY, LABEL_NONE);
+            let t = -eye.z / d.z;
+            if d.z < 0.0 && TABLE.contains_xy(eye.x + d.x * t, eye.y + d.y * t) {
+                (depth, label) = (t, LABEL_TABLE);
+            }
+            for (k, o) in objects.iter().enumerate() {
+                let max = if depth.is_finite() {
+                    depth as f32
+                } else {
+                    10.0
+                };
+                if let Some(hit) = o.ray_solid().cast_ray_f32(f32s(&eye), f32s(&d), max)
+                    && hit.distance < depth
+                {
+                    (depth, label) = (hit.distance, LABEL_OBJECT0 + k as u8);
+                }
+            }
+            if label != LABEL_NONE && cfg.projector_shadows {
+                let to_point = eye + d * depth - projector.coords;
+                let margin = 1.0 - 1e-3 / to_point.norm().max(1e-3);
+                let origin = f32s(&projector.coords);
+                if objects.iter().any(|o| {
+                    o.ray_solid()
+                        .hits_ray_f32(origin, f32s(&to_point), margin as f32)
+                }) {
+                    label = LABEL_NONE;
+                }
+            }
+            let mut z = depth;
+            if label != LABEL_NONE && cfg.axial_noise {
+                z += axial_noise_sigma(z) * noise.draw();
+            }
+            if cfg.quantise && z > 0.0 {
+                // SPEC §1: the nearest inverse-depth level.
+                z = 1.0 / ((1.0 / step / z + 0.5) as i64 as f64 * step);
+            }
+            let valid = label != LABEL_NONE && z >= i.min_range_m && z <= i.max_range_m;
+            f.points.push(if valid {
+                [(a * z) as f32, (b * z) as f32, z as f32]
+            } else {
+                [f32::NAN; 3]
+            });
+            f.labels.push(if valid { label } else { LABEL_NONE });
+        }
+    }
+    f
+}
+
+#[test]
+fn the_culled_render_equals_the_uncull_reference_on_each_object() {
+    let cam = DepthCamera::rig();
+    let bits = |f: &Frame| {
+        f.points
+            .iter()
+            .flatten()
+            .map(|x| x.to_bits())
+            .collect::<Vec<_>>()
+    };
+    let exact = RenderConfig::default().noiseless();
+    for kind in ObjectKind::ALL {
+        let objects = scene(kind);
+        for cfg in [RenderConfig::default(), exact] {
+            let culled = render(&objects, &TABLE, &cam, &cfg, 11);
+            let reference = render_uncull(&objects, &cam, &cfg, 11);
+            let differ = culled
+                .labels
+                .iter()
+                .zip(&reference.labels)
+                .filter(|(a, b)| a != b);
+            assert_eq!(differ.count(), 0, "{kind:?} {cfg:?}: labels differ");
+            assert!(
+                bits(&culled) == bits(&reference),
+                "{kind:?} {cfg:?}: points differ"
+            );
+            assert!(culled.labels.contains(&LABEL_OBJECT0), "{kind:?} visible");
+        }
+    }
 }
 
 #[test]
