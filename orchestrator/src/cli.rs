@@ -28,8 +28,12 @@ enum Command {
         /// The experiment TOML file.
         experiment: Option<PathBuf>,
         /// Output folder (default: the file's `output`, else results/<name>-<UTC time>).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "resume")]
         out: Option<PathBuf>,
+        /// Take up the experiment in this folder again: finished runs are skipped, the rest
+        /// run; with an experiment file, runs it adds (more seeds, grid points) run too.
+        #[arg(long, value_name = "DIR")]
+        resume: Option<PathBuf>,
     },
     /// Rewrite summary.csv, the figures and report.md of a finished run from its journal.
     Report {
@@ -156,19 +160,26 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 }
             }
         }
-        Command::Run { experiment, out } => {
-            let exp = match &experiment {
-                Some(path) => Experiment::load(path)?,
-                None => Experiment::default_experiment(),
+        Command::Run {
+            experiment,
+            out,
+            resume,
+        } => {
+            let exp = match (&experiment, &resume) {
+                (Some(path), _) => Experiment::load(path)?,
+                (None, Some(dir)) => Experiment::load(&dir.join("experiment.toml"))?,
+                (None, None) => Experiment::default_experiment(),
             };
-            let out = out
+            let out = resume
+                .clone()
+                .or(out)
                 .or_else(|| exp.output.clone())
                 .unwrap_or_else(|| deployment::default_output(&exp));
-            let what = experiment
-                .as_ref()
-                .map_or("the embedded default experiment".to_string(), |p| {
-                    p.display().to_string()
-                });
+            let what = match (&experiment, &resume) {
+                (Some(p), _) => p.display().to_string(),
+                (None, Some(d)) => d.join("experiment.toml").display().to_string(),
+                (None, None) => "the embedded default experiment".to_string(),
+            };
             println!(
                 "temper: running {what} ({}), outputs in {}",
                 exp.name,
@@ -177,7 +188,7 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             let runtime = tokio::runtime::Builder::new_current_thread()
                 .enable_all()
                 .build()?;
-            let outcome = runtime.block_on(deployment::run(&exp, &out))?;
+            let outcome = runtime.block_on(deployment::run(&exp, &out, resume.is_some()))?;
             let outputs = report::write_outputs(&out, &exp)?;
             println!("\n{}", outputs.tables);
             println!("outputs: {}", out.display());

@@ -65,28 +65,111 @@ struct RunState {
     done: bool,
 }
 
-/// Runs `exp` with outputs in `out`; returns how it ended. The journal and (for the runs that
-/// finished) the summary, figures and report are written whatever the outcome.
-pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
-    clean_stale_domains();
-    std::fs::create_dir_all(out)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
-    if out.join(JOURNAL_FILE).exists() {
+/// What an earlier start of the experiment left in its journal.
+struct Earlier {
+    /// Runs whose end was journaled.
+    finished: HashSet<String>,
+    /// Records already journaled.
+    seen: Seen,
+    torn_bytes: u64,
+}
+
+/// Reads the journal of the experiment being resumed; cuts a torn last line first.
+fn earlier(exp: &Experiment, out: &Path) -> anyhow::Result<Earlier> {
+    let path = out.join(JOURNAL_FILE);
+    if !path.exists() {
         anyhow::bail!(
-            "{} already holds a journal: choose another output folder (--out) or remove it",
+            "--resume {}: no {JOURNAL_FILE} there to resume",
             out.display()
         );
     }
+    let torn_bytes = crate::journal::cut_torn_tail(&path)?;
+    let mut e = Earlier {
+        finished: HashSet::new(),
+        seen: Seen::new(),
+        torn_bytes,
+    };
+    for ev in crate::journal::read(&path)? {
+        match ev {
+            Event::ExperimentStarted { seed, .. } if seed != exp.seed => anyhow::bail!(
+                "--resume {}: the journal's experiment seed is {seed}, the file's {}: resuming \
+                 would mix two experiments",
+                out.display(),
+                exp.seed
+            ),
+            Event::RunFinished { run_id, .. } => {
+                e.finished.insert(run_id);
+            }
+            Event::Trial { run_id, record, .. } => {
+                e.seen.insert((run_id, 2, record.trial));
+            }
+            Event::Episode { record, .. } => {
+                e.seen.insert((
+                    record.run_id,
+                    u8::from(record.phase == Phase::Greedy),
+                    record.episode,
+                ));
+            }
+            _ => {}
+        }
+    }
+    Ok(e)
+}
+
+/// Runs `exp` with outputs in `out`; returns how it ended. With `resume`, `out` holds the
+/// journal of an earlier start: its finished runs are skipped, unfinished ones run again from
+/// their seed (records already journaled are not journaled twice), and runs the grid gained
+/// are added. The journal and (for the runs that finished) the summary, figures and report
+/// are written whatever the outcome.
+pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<Outcome> {
+    clean_stale_domains();
+    std::fs::create_dir_all(out)
+        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
+    let earlier = if resume {
+        Some(earlier(exp, out)?)
+    } else if out.join(JOURNAL_FILE).exists() {
+        anyhow::bail!(
+            "{} already holds a journal: resume it (--resume {}), choose another output folder \
+             (--out) or remove it",
+            out.display(),
+            out.display()
+        );
+    } else {
+        None
+    };
     std::fs::write(out.join("experiment.toml"), toml::to_string(exp)?)?;
     let plan = runs::plan_all(exp);
     let mut journal = Journal::open(out)?;
-    journal.append(&Event::ExperimentStarted {
-        name: exp.name.clone(),
-        seed: exp.seed,
-        runs: plan.len(),
-        protocol_version: PROTOCOL_VERSION,
-        temper_version: env!("CARGO_PKG_VERSION").into(),
-    })?;
+    let mut seen = Seen::new();
+    let mut finished_before = HashSet::new();
+    match earlier {
+        Some(e) => {
+            let finished = plan
+                .iter()
+                .filter(|p| e.finished.contains(p.run_id()))
+                .count();
+            journal.append(&Event::ExperimentResumed {
+                runs: plan.len(),
+                finished,
+                torn_bytes: e.torn_bytes,
+            })?;
+            println!(
+                "temper: resuming {}: {finished} of {} runs finished before, {} to run",
+                out.display(),
+                plan.len(),
+                plan.len() - finished
+            );
+            seen = e.seen;
+            finished_before = e.finished;
+        }
+        None => journal.append(&Event::ExperimentStarted {
+            name: exp.name.clone(),
+            seed: exp.seed,
+            runs: plan.len(),
+            protocol_version: PROTOCOL_VERSION,
+            temper_version: env!("CARGO_PKG_VERSION").into(),
+        })?,
+    }
     journal.sync()?;
 
     static RUN_COUNTER: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
@@ -106,11 +189,10 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
             rig: None,
             finished_report: false,
             exited_at: None,
-            done: false,
+            done: finished_before.contains(s.run_id()),
         })
         .collect();
 
-    let mut seen = Seen::new();
     let mut outcome = Outcome::Complete;
     // One phase per kind, in the file's order: its rigs start, its runs go, its rigs stop.
     for kind in exp.kinds() {
@@ -118,7 +200,7 @@ pub async fn run(exp: &Experiment, out: &Path) -> anyhow::Result<Outcome> {
             kind,
             out,
             runs: (0..runs.len())
-                .filter(|&i| runs[i].spec.kind() == kind)
+                .filter(|&i| runs[i].spec.kind() == kind && !runs[i].done)
                 .collect(),
         };
         let io = Io {

@@ -81,6 +81,15 @@ pub enum Event {
         /// Exit status as text.
         status: String,
     },
+    /// `temper run --resume` took the experiment up again.
+    ExperimentResumed {
+        /// Planned runs (the grid may have grown).
+        runs: usize,
+        /// Of them, finished before this start (skipped).
+        finished: usize,
+        /// Bytes of a torn last line that were cut before appending.
+        torn_bytes: u64,
+    },
     /// The experiment ended.
     ExperimentEnded {
         /// `complete`, `failed: …` or `interrupted`.
@@ -134,6 +143,20 @@ impl Journal {
     }
 }
 
+/// Cuts a torn last line (a crash mid-write) off the journal at `path` so appending continues on
+/// a line boundary; returns the bytes removed.
+pub fn cut_torn_tail(path: &Path) -> std::io::Result<u64> {
+    let bytes = std::fs::read(path)?;
+    let keep = bytes.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+    let torn = (bytes.len() - keep) as u64;
+    if torn > 0 {
+        let f = OpenOptions::new().write(true).open(path)?;
+        f.set_len(keep as u64)?;
+        f.sync_all()?;
+    }
+    Ok(torn)
+}
+
 /// Reads a journal. A torn last line (a crash mid-write) is reported and skipped; a bad line
 /// elsewhere is an error naming its line number.
 pub fn read(path: &Path) -> anyhow::Result<Vec<Event>> {
@@ -160,6 +183,18 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Event>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_torn_tail_is_cut_back_to_the_last_whole_line() {
+        let dir = std::env::temp_dir().join(format!("temper-journal-torn-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(JOURNAL_FILE);
+        std::fs::write(&path, "{\"a\":1}\n{\"b\":").unwrap();
+        assert_eq!(cut_torn_tail(&path).unwrap(), 6);
+        assert_eq!(std::fs::read_to_string(&path).unwrap(), "{\"a\":1}\n");
+        assert_eq!(cut_torn_tail(&path).unwrap(), 0);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
     use temper_protocol::control::{CoinEnding, Phase};
 
     fn episode(n: u32) -> Event {
