@@ -25,7 +25,7 @@ struct Cli {
 enum Command {
     /// Run an experiment file (or, without one, the embedded default: the S1 paper experiment).
     Run {
-        /// The experiment TOML file.
+        /// The experiment TOML file, or a built-in experiment's name (`impulsiveness-sweep`).
         experiment: Option<PathBuf>,
         /// Output folder (default: the file's `output`, else results/<name>-<UTC time>).
         #[arg(long, conflicts_with = "resume")]
@@ -73,8 +73,12 @@ enum Command {
     },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
-    /// Print the embedded default experiment file.
-    DefaultExperiment,
+    /// Print the embedded default experiment file, or the built-in experiment NAME
+    /// (`papers`, `impulsiveness-sweep`).
+    DefaultExperiment {
+        /// A built-in experiment's name.
+        name: Option<String>,
+    },
     /// Run one actor process (the orchestrator starts these; a lab host may start them by hand).
     Actor {
         /// Which actor: simulator, gripper-driver, arm-driver, camera, perception,
@@ -166,6 +170,13 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             resume,
         } => {
             let exp = match (&experiment, &resume) {
+                // A name that is not a file: a built-in experiment (`temper run impulsiveness-sweep`).
+                (Some(path), _) if !path.exists() => {
+                    match path.to_str().and_then(Experiment::built_in) {
+                        Some(e) => e,
+                        None => Experiment::load(path)?,
+                    }
+                }
                 (Some(path), _) => Experiment::load(path)?,
                 (None, Some(dir)) => Experiment::load(&dir.join("experiment.toml"))?,
                 (None, None) => Experiment::default_experiment(),
@@ -286,9 +297,18 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             println!("removed {n} leftover iceoryx2 file(s) of crashed runs");
             Ok(ExitCode::SUCCESS)
         }
-        Command::DefaultExperiment => {
-            print!("{}", crate::experiment::DEFAULT_EXPERIMENT);
-            Ok(ExitCode::SUCCESS)
+        Command::DefaultExperiment { name } => {
+            let name = name.as_deref().unwrap_or("papers");
+            match crate::experiment::BUILT_IN.iter().find(|(n, _)| *n == name) {
+                Some((_, text)) => {
+                    print!("{text}");
+                    Ok(ExitCode::SUCCESS)
+                }
+                None => anyhow::bail!(
+                    "no built-in experiment `{name}`: there are {}",
+                    crate::experiment::BUILT_IN.map(|(n, _)| n).join(", ")
+                ),
+            }
         }
     }
 }

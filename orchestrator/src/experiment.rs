@@ -11,6 +11,15 @@ pub use crate::graspability::GraspabilitySettings;
 /// The embedded default experiment (`temper run` with no file).
 pub const DEFAULT_EXPERIMENT: &str = include_str!("../experiments/default.toml");
 
+/// The built-in experiments by name (`temper run <name>`, `temper default-experiment <name>`).
+pub const BUILT_IN: [(&str, &str); 2] = [
+    ("papers", DEFAULT_EXPERIMENT),
+    (
+        "impulsiveness-sweep",
+        include_str!("../experiments/impulsiveness-sweep.toml"),
+    ),
+];
+
 /// One experiment file.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -217,6 +226,13 @@ impl Experiment {
             .expect("the embedded default experiment is valid")
     }
 
+    /// The built-in experiment called `name`, if there is one.
+    pub fn built_in(name: &str) -> Option<Self> {
+        BUILT_IN.iter().find(|(n, _)| *n == name).map(|(n, text)| {
+            Self::parse(text, &format!("(built-in {n})")).expect("built-in experiments are valid")
+        })
+    }
+
     /// Parses and validates experiment TOML; `origin` names it in errors.
     pub fn parse(text: &str, origin: &str) -> Result<Self, ExperimentError> {
         let exp: Experiment = toml::from_str(text).map_err(|e| ExperimentError::Format {
@@ -401,6 +417,27 @@ mod tests {
         );
         assert_eq!(c.epsilon, vec![1.0, 0.3]);
         assert_eq!(e.rigs.len(), 2);
+    }
+
+    #[test]
+    fn the_impulsiveness_sweep_is_13_gammas_from_1e_3_to_1e3_on_every_object() {
+        let e = Experiment::built_in("impulsiveness-sweep").unwrap();
+        let g = e.graspability_settings();
+        let gammas: Vec<f64> = g
+            .methods()
+            .iter()
+            .map(|m| match m {
+                temper_learner::s0::Method::M4 { gamma } => *gamma,
+                other => panic!("{other:?}"),
+            })
+            .collect();
+        assert_eq!(gammas.len(), 13);
+        assert!((gammas[0] - 1e-3).abs() < 1e-15 && (gammas[12] - 1e3).abs() < 1e-9);
+        assert!((gammas[6] - 1.0).abs() < 1e-12);
+        assert_eq!(g.objects.len(), 3);
+        assert!(g.seeds >= 20);
+        assert!(Experiment::built_in("papers").is_some());
+        assert!(Experiment::built_in("nope").is_none());
     }
 
     #[test]

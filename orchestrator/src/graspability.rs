@@ -36,8 +36,13 @@ impl LogGrid {
     pub fn values(&self) -> Vec<f64> {
         let (a, b) = (self.from.ln(), self.to.ln());
         let last = f64::from(self.points - 1);
+        // Rounded to 12 significant digits: 10⁻³ is 0.001, not 0.0010000000000000002, in run
+        // ids, labels and tables.
         (0..self.points)
-            .map(|i| (a + (b - a) * f64::from(i) / last).exp())
+            .map(|i| {
+                let v = (a + (b - a) * f64::from(i) / last).exp();
+                format!("{v:.11e}").parse().unwrap_or(v)
+            })
             .collect()
     }
 }
@@ -262,9 +267,7 @@ mod tests {
         };
         let v = g.values();
         assert_eq!(v.len(), 5);
-        for (got, want) in v.iter().zip([0.01, 0.1, 1.0, 10.0, 100.0]) {
-            assert!((got / want - 1.0).abs() < 1e-12, "{got} vs {want}");
-        }
+        assert_eq!(v, [0.01, 0.1, 1.0, 10.0, 100.0]);
     }
 
     #[test]

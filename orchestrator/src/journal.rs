@@ -190,7 +190,7 @@ mod tests {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join(JOURNAL_FILE);
         std::fs::write(&path, "{\"a\":1}\n{\"b\":").unwrap();
-        assert_eq!(cut_torn_tail(&path).unwrap(), 6);
+        assert_eq!(cut_torn_tail(&path).unwrap(), 5);
         assert_eq!(std::fs::read_to_string(&path).unwrap(), "{\"a\":1}\n");
         assert_eq!(cut_torn_tail(&path).unwrap(), 0);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -56,6 +56,9 @@ pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
                 }
                 s0_plots::fig7_trials(&dir.join("fig7_trials.svg"), &cells)?;
                 out.files.push("fig7_trials.svg".into());
+                if s0_plots::gamma_sweep(&dir.join("gamma_sweep.svg"), &cells)? {
+                    out.files.push("gamma_sweep.svg".into());
+                }
                 out.tables.push_str(&s0_summary::terminal_table(&cells));
                 md.push_str(&crate::s0_report::section(exp, &results, &cells, &pairs));
             }

@@ -199,3 +199,116 @@ pub fn fig7_trials(path: &Path, cells: &[Cell]) -> anyhow::Result<()> {
     root.present()?;
     Ok(())
 }
+
+/// The impulsiveness sweep: per object, trials to a decision (median, IQR whiskers) and the
+/// wrong-decision rate against Γ (log scale), from the M4 cells. Drawn when an object has M4
+/// at three or more values of Γ.
+pub fn gamma_sweep(path: &Path, cells: &[Cell]) -> anyhow::Result<bool> {
+    let mut objects: Vec<ObjectKind> = Vec::new();
+    for c in cells.iter().filter(|c| c.gamma.is_some()) {
+        if !objects.contains(&c.object) {
+            objects.push(c.object);
+        }
+    }
+    let series: Vec<(ObjectKind, Vec<&Cell>)> = objects
+        .iter()
+        .map(|&o| {
+            let mut v: Vec<&Cell> = cells
+                .iter()
+                .filter(|c| c.object == o && c.gamma.is_some_and(|g| g > 0.0))
+                .collect();
+            v.sort_by(|a, b| {
+                a.gamma
+                    .partial_cmp(&b.gamma)
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
+            (o, v)
+        })
+        .filter(|(_, v)| v.len() >= 3)
+        .collect();
+    if series.is_empty() {
+        return Ok(false);
+    }
+    register_font();
+    let gammas = || {
+        series
+            .iter()
+            .flat_map(|(_, v)| v.iter().filter_map(|c| c.gamma))
+    };
+    let g_lo = gammas().fold(f64::INFINITY, f64::min);
+    let g_hi = gammas().fold(0.0f64, f64::max);
+    let t_hi = series
+        .iter()
+        .flat_map(|(_, v)| v.iter().filter_map(|c| stats::quantile(&c.trials, 0.75)))
+        .fold(10.0f64, f64::max)
+        * 1.5;
+    let root = SVGBackend::new(path, (1000, 460)).into_drawing_area();
+    root.fill(&WHITE)?;
+    let (left, right) = root.split_horizontally(500);
+    let mut trials = ChartBuilder::on(&left)
+        .caption("Trials to a decision against Γ (M4)", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(
+            (g_lo / 1.5..g_hi * 1.5).log_scale(),
+            (1f64..t_hi).log_scale(),
+        )?;
+    trials
+        .configure_mesh()
+        .x_desc("impulsiveness Γ")
+        .y_desc("trials (median, IQR)")
+        .draw()?;
+    let mut wrong = ChartBuilder::on(&right)
+        .caption("Wrong decisions against Γ (M4)", ("sans-serif", 18))
+        .margin(10)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d((g_lo / 1.5..g_hi * 1.5).log_scale(), 0f64..1.05)?;
+    wrong
+        .configure_mesh()
+        .x_desc("impulsiveness Γ")
+        .y_desc("wrong-decision rate")
+        .draw()?;
+    for (k, (object, v)) in series.iter().enumerate() {
+        let c = COLOURS[k % COLOURS.len()];
+        let pts: Vec<(f64, f64)> = v
+            .iter()
+            .filter_map(|cell| Some((cell.gamma?, stats::median(&cell.trials)?)))
+            .collect();
+        trials
+            .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
+            .label(object.name())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        trials.draw_series(pts.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+        trials.draw_series(v.iter().filter_map(|cell| {
+            let g = cell.gamma?;
+            let q1 = stats::quantile(&cell.trials, 0.25)?.max(1.0);
+            let q3 = stats::quantile(&cell.trials, 0.75)?.max(1.0);
+            Some(PathElement::new(vec![(g, q1), (g, q3)], c.stroke_width(1)))
+        }))?;
+        let rates: Vec<(f64, f64)> = v
+            .iter()
+            .filter_map(|cell| Some((cell.gamma?, cell.wrong_rate()?)))
+            .collect();
+        wrong
+            .draw_series(LineSeries::new(rates.clone(), c.stroke_width(2)))?
+            .label(object.name())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+        wrong.draw_series(rates.iter().map(|&p| Circle::new(p, 3, c.filled())))?;
+    }
+    trials
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    wrong
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(true)
+}

@@ -229,6 +229,30 @@ pub fn section(
             c.decided()
         );
     }
+    let swept: Vec<&Cell> = cells.iter().filter(|c| c.gamma.is_some()).collect();
+    if ObjectKind::ALL
+        .iter()
+        .any(|o| swept.iter().filter(|c| c.object == *o).count() >= 3)
+    {
+        let _ = writeln!(
+            md,
+            "\n### The impulsiveness sweep\n\n![Γ sweep](gamma_sweep.svg)\n\n\
+             The speed/accuracy price of impulsiveness (S0 sampled Γ = 0.01 and 100 only):\n"
+        );
+        let _ = writeln!(md, "| object | Γ | trials, median | wrong decisions |");
+        let _ = writeln!(md, "|---|---:|---:|---:|");
+        for c in swept {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {} |",
+                c.object.name(),
+                c.gamma.unwrap_or(f64::NAN),
+                stats::median(&c.trials).map_or("–".into(), |m| format!("{m:.1}")),
+                c.wrong_rate()
+                    .map_or("–".into(), |w| format!("{:.0} %", 100.0 * w))
+            );
+        }
+    }
     let _ = writeln!(md, "\n### Which parameters are the paper's\n");
     let _ = writeln!(
         md,

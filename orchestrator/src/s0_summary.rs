@@ -5,6 +5,7 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use temper_learner::s0::Method;
 use temper_protocol::s0_record::{TrialRecord, Verdict};
 use temper_protocol::s0_world::ObjectKind;
 
@@ -59,6 +60,8 @@ pub struct Cell {
     pub object: ObjectKind,
     /// The method with its parameter (`M4 Γ=100`).
     pub method: String,
+    /// Γ for M4 cells (the impulsiveness sweep's x axis).
+    pub gamma: Option<f64>,
     /// Runs planned.
     pub runs: usize,
     /// Trials to the decision of each run that decided.
@@ -99,6 +102,10 @@ pub fn cells(results: &[S0RunResult], g: &GraspabilitySettings) -> Vec<Cell> {
                 cells.push(Cell {
                     object: r.spec.object,
                     method,
+                    gamma: match r.spec.method {
+                        Method::M4 { gamma } => Some(gamma),
+                        _ => None,
+                    },
                     runs: 0,
                     trials: Vec::new(),
                     graspable: 0,
@@ -233,7 +240,7 @@ pub fn terminal_table(cells: &[Cell]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use temper_learner::s0::{Decision, Method};
+    use temper_learner::s0::Decision;
     use temper_protocol::grasp::Approach;
 
     fn spec(i: usize, object: ObjectKind, method: Method) -> S0RunSpec {
