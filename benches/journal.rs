@@ -33,12 +33,12 @@ fn event(i: usize) -> Event {
             seed: 0x9e37_79b9_7f4a_7c15 ^ i as u64,
             pair: i % 92,
             slide_cm: (i % 3) as u8,
-            approach: if i % 2 == 0 {
+            approach: if i.is_multiple_of(2) {
                 Approach::TopDown
             } else {
                 Approach::Side
             },
-            success: i % 7 == 0,
+            success: i.is_multiple_of(7),
             ov_cm: 0.1 * (i % 150) as f64,
             f: 0.63212 + 1e-6 * i as f64,
             leak: 1.0,
@@ -130,10 +130,11 @@ fn main() -> Result<(), Box<dyn Error>> {
     let mut md = String::new();
     let _ = writeln!(
         md,
-        "# Journal throughput\n\nMachine: {} ({} logical cores), Linux {}, load average {} at the start. \
+        "# Journal throughput\n\nMachine: {} ({} logical cores, {} usable), Linux {}, load average {} at the start. \
          SYNC_EVERY = {SYNC_EVERY}; {line_bytes} bytes per record line; temp dir {}.\n",
         machine.cpu,
         machine.cores,
+        machine.usable_cores,
         machine.kernel,
         machine.load,
         std::env::temp_dir().display()

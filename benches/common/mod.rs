@@ -12,9 +12,13 @@ pub fn nearest_rank(sorted: &[Duration], q: f64) -> f64 {
 
 /// CPU model, logical cores and kernel, from /proc (and "unknown" where that is unreadable).
 pub struct Machine {
+    /// The CPU model.
     pub cpu: String,
+    /// Logical cores on the machine.
     pub cores: usize,
+    /// Cores this process may use.
     pub usable_cores: usize,
+    /// The kernel release.
     pub kernel: String,
     /// /proc/loadavg's 1-, 5- and 15-minute load when the benchmark started: other work on a
     /// shared machine shows in the tail.
@@ -22,6 +26,7 @@ pub struct Machine {
 }
 
 impl Machine {
+    /// Reads it all from /proc.
     pub fn probe() -> Self {
         let cpuinfo = std::fs::read_to_string("/proc/cpuinfo").unwrap_or_default();
         let cpu = cpuinfo
