@@ -26,14 +26,8 @@ fn experiment(dir: &Path, name: &str, seeds: u32) -> PathBuf {
     path
 }
 
-fn run_to_end(mut cmd: std::process::Command) {
-    let (status, stdout, stderr) = run(
-        {
-            cmd.stdout(std::process::Stdio::piped());
-            cmd
-        },
-        LIMIT,
-    );
+fn run_to_end(cmd: std::process::Command) {
+    let (status, stdout, stderr) = run(cmd, LIMIT);
     assert!(status.success(), "{stdout}\n{stderr}");
 }
 
@@ -132,6 +126,13 @@ fn kill_9_of_the_orchestrator_at_three_points_then_resume_gives_the_same_bytes()
             );
             std::thread::sleep(Duration::from_millis(20));
         }
+        // `temper status` sees the stopped experiment as unfinished.
+        let mut cmd = temper();
+        cmd.arg("status").arg(&out);
+        let (status, text, stderr) = run(cmd, Duration::from_secs(30));
+        assert!(status.success(), "{stderr}");
+        assert!(text.contains("stopped without an end"), "{text}");
+        assert!(!text.contains(&format!("{runs} done")), "{text}");
         let mut cmd = temper();
         cmd.arg("run").arg("--resume").arg(&out);
         run_to_end(cmd);

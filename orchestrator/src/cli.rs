@@ -71,6 +71,11 @@ enum Command {
         #[arg(long, default_value = "binary-compressed")]
         encoding: String,
     },
+    /// Show a running or finished experiment: runs done, in flight and queued; rigs; failures.
+    Status {
+        /// The experiment's output folder.
+        dir: PathBuf,
+    },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
     /// Print the embedded default experiment file, or the built-in experiment NAME
@@ -295,6 +300,10 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
         Command::Cleanup => {
             let n = deployment::clean_stale_domains();
             println!("removed {n} leftover iceoryx2 file(s) of crashed runs");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Status { dir } => {
+            print!("{}", crate::status::status(&dir)?);
             Ok(ExitCode::SUCCESS)
         }
         Command::DefaultExperiment { name } => {

@@ -25,4 +25,5 @@ pub mod s0_plots;
 pub mod s0_report;
 pub mod s0_summary;
 pub mod stats;
+pub mod status;
 pub mod summary;
