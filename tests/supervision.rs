@@ -44,9 +44,10 @@ fn assert_clean(domain: &str, dir: &std::path::Path) {
 }
 
 #[test]
-fn a_rig_actor_killed_mid_run_fails_the_run_with_its_exit_status() {
+fn with_restart_never_a_rig_actor_killed_mid_run_fails_the_run_with_its_exit_status() {
     let dir = scratch("sup-kill");
-    let (mut orch, domain, sim) = start(&dir, "", "simulator");
+    let (mut orch, domain, sim) =
+        start(&dir, "\n[supervision]\nrestart = \"never\"\n", "simulator");
     // Let episodes flow, then kill the simulator.
     std::thread::sleep(Duration::from_millis(500));
     // SAFETY: kill() of a process of our own test run.

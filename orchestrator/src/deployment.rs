@@ -14,9 +14,10 @@ use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 
 use crate::control_plane::{ControlPlane, Inbound};
-use crate::experiment::{Experiment, ExperimentKind};
+use crate::experiment::{Experiment, ExperimentKind, Restart};
 use crate::journal::{Event, JOURNAL_FILE, Journal};
 use crate::processes::{Processes, Purpose, describe_status};
+use crate::rig_pool::{Fault, RigPool, wait_dead};
 use crate::rig_setup;
 use crate::runs::{self, Planned};
 
@@ -59,6 +60,10 @@ pub fn clean_stale_domains() -> usize {
 struct RunState {
     spec: Planned,
     rig: Option<String>,
+    /// Process-table id of its current learner.
+    learner: Option<usize>,
+    /// Attempts aborted by a fault.
+    aborted: u32,
     finished_report: bool,
     /// When its learner exited cleanly.
     exited_at: Option<tokio::time::Instant>,
@@ -187,6 +192,8 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
         .map(|s| RunState {
             spec: s.clone(),
             rig: None,
+            learner: None,
+            aborted: 0,
             finished_report: false,
             exited_at: None,
             done: finished_before.contains(s.run_id()),
@@ -372,12 +379,11 @@ async fn supervise(
     if stage.runs.is_empty() {
         return Ok(Outcome::Complete);
     }
+    let mut pool = RigPool::default();
     for rig in &exp.rigs {
-        for (kind, config) in rig_actors(exp, stage.kind, rig, stage.out)? {
-            procs.spawn(kind, &rig.id, &config, Purpose::Rig(rig.id.clone()))?;
-        }
+        let ids = spawn_rig(exp, stage, rig, procs)?;
+        pool.add(&rig.id, ids);
     }
-    let mut free: VecDeque<String> = exp.rigs.iter().map(|r| r.id.clone()).collect();
     let mut queue: VecDeque<usize> = stage.runs.iter().copied().collect();
     let total = stage.runs.len();
     let mut finished = 0usize;
@@ -385,21 +391,23 @@ async fn supervise(
     let mut activity_check = tokio::time::interval(Duration::from_secs(1));
     loop {
         // First-come scheduling: the next queued run takes the next free rig.
-        while let (Some(&run), Some(rig)) = (queue.front(), free.front()) {
-            let rig = rig.clone();
+        while let (Some(&run), true) = (queue.front(), pool.has_free()) {
+            let Some(rig) = pool.take() else { break };
             queue.pop_front();
-            free.pop_front();
             let spec = &runs[run].spec;
             let config = learner_config(exp, spec)?;
-            procs.spawn(
-                ActorKind::Learner,
-                &rig,
-                &config,
-                Purpose::Learner {
-                    run,
-                    rig: rig.clone(),
-                },
-            )?;
+            let id = procs
+                .spawn(
+                    ActorKind::Learner,
+                    &rig,
+                    &config,
+                    Purpose::Learner {
+                        run,
+                        rig: rig.clone(),
+                    },
+                )?
+                .id;
+            runs[run].learner = Some(id);
             journal.append(&Event::RunStarted {
                 run_id: spec.run_id().to_string(),
                 setting: spec.setting(),
@@ -426,19 +434,86 @@ async fn supervise(
             _ = sigterm.recv() => return Ok(Outcome::Interrupted),
             Some((id, status)) = exits.recv() => {
                 let p = procs.exited(id, status).clone();
+                let never = exp.supervision.restart == Restart::Never;
+                let failed = |journal: &mut Journal| -> anyhow::Result<String> {
+                    journal.append(&Event::ActorFailed {
+                        kind: p.kind.name().into(),
+                        rig: p.scope().into(),
+                        pid: p.pid,
+                        status: describe_status(&status),
+                    })?;
+                    Ok(format!("{} exited with {}", p.describe(), describe_status(&status)))
+                };
                 match &p.purpose {
+                    Purpose::Learner { run, .. } if runs[*run].learner != Some(id) => {}
                     Purpose::Learner { run, .. } if status.success() => {
                         runs[*run].exited_at = Some(tokio::time::Instant::now());
                     }
-                    _ => {
-                        let why = format!("{} exited with {}", p.describe(), describe_status(&status));
-                        journal.append(&Event::ActorFailed {
-                            kind: p.kind.name().into(),
-                            rig: p.scope().into(),
-                            pid: p.pid,
-                            status: describe_status(&status),
-                        })?;
-                        return Ok(Outcome::Failed(why));
+                    Purpose::Learner { run, rig } => {
+                        let why = failed(journal)?;
+                        if never {
+                            return Ok(Outcome::Failed(why));
+                        }
+                        if let Some(o) = abort(exp, runs, *run, &why, journal, &mut queue)? {
+                            return Ok(o);
+                        }
+                        pool.release(rig);
+                    }
+                    Purpose::Rig(rig) => {
+                        if pool.rig_of(id).is_none() {
+                            continue; // an actor of an earlier start, killed with its rig
+                        }
+                        let why = failed(journal)?;
+                        if never {
+                            return Ok(Outcome::Failed(why));
+                        }
+                        // The run on this rig is aborted: its learner goes too.
+                        if let Some(run) = (0..runs.len()).find(|&i| {
+                            runs[i].rig.as_deref() == Some(rig.as_str())
+                                && !runs[i].done
+                                && !runs[i].finished_report
+                                && runs[i].learner.is_some()
+                        }) {
+                            if let Some(l) = runs[run].learner {
+                                procs.signal(l, libc::SIGKILL);
+                            }
+                            if let Some(o) = abort(exp, runs, run, &why, journal, &mut queue)? {
+                                return Ok(o);
+                            }
+                        }
+                        let old: Vec<u32> = procs
+                            .running()
+                            .filter(|q| matches!(&q.purpose, Purpose::Rig(r) if r == rig))
+                            .map(|q| q.pid)
+                            .collect();
+                        match pool.fault(rig, procs, exp.supervision.max_restarts) {
+                            Fault::Quarantined => {
+                                journal.append(&Event::RigQuarantined {
+                                    rig: rig.clone(),
+                                    reason: why.clone(),
+                                })?;
+                                eprintln!("temper: {rig} quarantined: {why}");
+                                if pool.usable() == 0 {
+                                    return Ok(Outcome::Failed(format!(
+                                        "every rig is quarantined; the last: {why}"
+                                    )));
+                                }
+                            }
+                            Fault::Restart(n) => {
+                                wait_dead(&old, Duration::from_secs(5)).await;
+                                let backoff = exp.supervision.backoff_s * f64::from(1u32 << (n - 1).min(6));
+                                tokio::time::sleep(Duration::from_secs_f64(backoff)).await;
+                                let spec = exp.rigs.iter().find(|r| &r.id == rig).expect("a rig of the experiment");
+                                let ids = spawn_rig(exp, stage, spec, procs)?;
+                                pool.add(rig, ids);
+                                journal.append(&Event::RigRestarted {
+                                    rig: rig.clone(),
+                                    restarts: n,
+                                    reason: why.clone(),
+                                })?;
+                                tracing::warn!("{rig} restarted ({n}): {why}");
+                            }
+                        }
                     }
                 }
             }
@@ -490,9 +565,60 @@ async fn supervise(
                 r.spec.setting(),
                 r.spec.seed_index()
             );
-            free.push_back(rig);
+            pool.release(&rig);
         }
     }
+}
+
+/// Starts the actors of `rig` for the stage's kind; returns their process-table ids.
+fn spawn_rig(
+    exp: &Experiment,
+    stage: &Stage<'_>,
+    rig: &crate::experiment::RigSpec,
+    procs: &mut Processes,
+) -> anyhow::Result<Vec<usize>> {
+    let mut ids = Vec::new();
+    for (kind, config) in rig_actors(exp, stage.kind, rig, stage.out)? {
+        ids.push(
+            procs
+                .spawn(kind, &rig.id, &config, Purpose::Rig(rig.id.clone()))?
+                .id,
+        );
+    }
+    Ok(ids)
+}
+
+/// Aborts the current attempt of run `run` (journaled with `why`) and queues it first to run
+/// again from its seed; fails the experiment once the run has used its attempts.
+fn abort(
+    exp: &Experiment,
+    runs: &mut [RunState],
+    run: usize,
+    why: &str,
+    journal: &mut Journal,
+    queue: &mut VecDeque<usize>,
+) -> anyhow::Result<Option<Outcome>> {
+    let r = &mut runs[run];
+    r.aborted += 1;
+    journal.append(&Event::RunAborted {
+        run_id: r.spec.run_id().to_string(),
+        rig: r.rig.clone().unwrap_or_default(),
+        reason: why.to_string(),
+        attempt: r.aborted,
+    })?;
+    journal.sync()?;
+    if r.aborted >= exp.supervision.max_attempts {
+        return Ok(Some(Outcome::Failed(format!(
+            "run {} was aborted {} times; the last: {why}",
+            r.spec.run_id(),
+            r.aborted
+        ))));
+    }
+    r.rig = None;
+    r.learner = None;
+    r.exited_at = None;
+    queue.push_front(run);
+    Ok(None)
 }
 
 async fn sleep_until(deadline: Option<tokio::time::Instant>) {

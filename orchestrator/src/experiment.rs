@@ -45,6 +45,45 @@ pub struct Experiment {
     /// Timeouts of the deployment.
     #[serde(default)]
     pub timeouts: Timeouts,
+    /// What happens when an actor process dies.
+    #[serde(default)]
+    pub supervision: Supervision,
+}
+
+/// Whether a rig whose actor died is restarted.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Restart {
+    /// A dying actor fails the experiment with its exit status.
+    Never,
+    /// The rig's actors are restarted (with backoff) and its run is aborted and run again.
+    #[default]
+    OnFailure,
+}
+
+/// The restart policy of rigs and runs.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields, default)]
+pub struct Supervision {
+    /// What a dying rig actor or learner leads to.
+    pub restart: Restart,
+    /// Restarts of one rig before it is quarantined (the experiment goes on without it).
+    pub max_restarts: u32,
+    /// Aborted attempts of one run before the experiment fails.
+    pub max_attempts: u32,
+    /// The first restart waits this long, each next one twice as long, s.
+    pub backoff_s: f64,
+}
+
+impl Default for Supervision {
+    fn default() -> Self {
+        Self {
+            restart: Restart::OnFailure,
+            max_restarts: 10,
+            max_attempts: 5,
+            backoff_s: 0.1,
+        }
+    }
 }
 
 /// The experiment kinds.
@@ -369,6 +408,16 @@ impl Experiment {
                     rig.id
                 ));
             }
+        }
+        let sup = &self.supervision;
+        if sup.max_attempts == 0 {
+            return Err("[supervision] `max_attempts` must be at least 1".into());
+        }
+        if !(sup.backoff_s >= 0.0 && sup.backoff_s <= 60.0) {
+            return Err(format!(
+                "[supervision] `backoff_s` = {} must be within 0–60 s",
+                sup.backoff_s
+            ));
         }
         let t = &self.timeouts;
         for (name, v) in [

@@ -81,6 +81,33 @@ pub enum Event {
         /// Exit status as text.
         status: String,
     },
+    /// A run's attempt was aborted by a fault; it runs again from its seed.
+    RunAborted {
+        /// Run id.
+        run_id: String,
+        /// The rig it ran on.
+        rig: String,
+        /// What happened.
+        reason: String,
+        /// Attempts so far, this one included.
+        attempt: u32,
+    },
+    /// A rig's actors were restarted after one of them died.
+    RigRestarted {
+        /// The rig.
+        rig: String,
+        /// Restarts of this rig so far.
+        restarts: u32,
+        /// Which actor died, and how.
+        reason: String,
+    },
+    /// A rig failed too often and takes no more runs.
+    RigQuarantined {
+        /// The rig.
+        rig: String,
+        /// Why.
+        reason: String,
+    },
     /// `temper run --resume` took the experiment up again.
     ExperimentResumed {
         /// Planned runs (the grid may have grown).

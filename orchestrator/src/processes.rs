@@ -161,6 +161,19 @@ impl Processes {
         }
     }
 
+    /// Sends `signal` to process `id` if it is still running.
+    pub fn signal(&self, id: usize, signal: i32) {
+        if let Some(p) = self.procs.get(id).filter(|p| p.exited.is_none()) {
+            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
+            unsafe { libc::kill(p.pid as i32, signal) };
+        }
+    }
+
+    /// The pid of process `id`.
+    pub fn pid(&self, id: usize) -> Option<u32> {
+        self.procs.get(id).map(|p| p.pid)
+    }
+
     /// Sends `signal` to every running process.
     pub fn signal_all(&self, signal: i32) {
         for p in self.running() {

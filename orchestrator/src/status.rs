@@ -23,6 +23,8 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     let mut finished: HashSet<String> = HashSet::new();
     let mut rigs: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     let (mut trials, mut episodes, mut failures, mut resumes) = (0usize, 0usize, 0usize, 0usize);
+    let (mut aborted, mut restarts) = (0usize, 0usize);
+    let mut quarantined: Vec<String> = Vec::new();
     let mut ended: Option<String> = None;
     for ev in events {
         match ev {
@@ -40,6 +42,9 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
             Event::Trial { .. } => trials += 1,
             Event::Episode { .. } => episodes += 1,
             Event::ActorFailed { .. } => failures += 1,
+            Event::RunAborted { .. } => aborted += 1,
+            Event::RigRestarted { .. } => restarts += 1,
+            Event::RigQuarantined { rig, .. } => quarantined.push(rig.clone()),
             Event::ExperimentResumed { .. } => {
                 resumes += 1;
                 ended = None;
@@ -87,7 +92,13 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     for (rig, (s, f)) in &rigs {
         let _ = writeln!(out, "rig {rig}: {s} run(s) started, {f} finished");
     }
-    let _ = writeln!(out, "actor failures: {failures}; resumes: {resumes}");
+    let _ = writeln!(
+        out,
+        "actor failures: {failures}; aborted attempts: {aborted}; rig restarts: {restarts}; resumes: {resumes}"
+    );
+    if !quarantined.is_empty() {
+        let _ = writeln!(out, "quarantined: {}", quarantined.join(", "));
+    }
     out
 }
 
@@ -136,7 +147,10 @@ mod tests {
             text.contains("rig rig0: 2 run(s) started, 1 finished"),
             "{text}"
         );
-        assert!(text.contains("actor failures: 1; resumes: 0"), "{text}");
+        assert!(
+            text.contains("actor failures: 1; aborted attempts: 0; rig restarts: 0; resumes: 0"),
+            "{text}"
+        );
         assert!(text.contains("running"), "{text}");
     }
 }

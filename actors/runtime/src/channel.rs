@@ -117,6 +117,31 @@ fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
         .enable_safe_overflow(qos.safe_overflow)
 }
 
+/// Calls `open` until it stops failing with a transient iceoryx2 state: a service a crashed
+/// peer's cleanup is removing, or another process is creating, right now (`HangsInCreation`,
+/// `IsMarkedForDestruction`). Seen when a rig's actors restart together after a crash.
+pub(crate) fn retry_transient<T, E: core::fmt::Debug>(
+    mut open: impl FnMut() -> Result<T, E>,
+) -> Result<T, E> {
+    const ATTEMPTS: u32 = 300;
+    let mut attempt = 0;
+    loop {
+        match open() {
+            Err(e) if attempt < ATTEMPTS && is_transient(&format!("{e:?}")) => {
+                attempt += 1;
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            r => return r,
+        }
+    }
+}
+
+fn is_transient(debug: &str) -> bool {
+    ["HangsInCreation", "IsMarkedForDestruction", "InCreation"]
+        .iter()
+        .any(|k| debug.contains(k))
+}
+
 pub(crate) fn connect_if_client(
     actor: &Actor,
     name: &str,
@@ -135,11 +160,13 @@ fn open_pubsub<P: core::fmt::Debug + ZeroCopySend>(
     role: Role,
 ) -> Result<PortFactory<Ipc, P, ()>, RuntimeError> {
     let iox = connect_if_client(actor, name, role)?;
-    configure(
-        actor.node().service_builder(&iox).publish_subscribe::<P>(),
-        qos,
-    )
-    .open_or_create()
+    retry_transient(|| {
+        configure(
+            actor.node().service_builder(&iox).publish_subscribe::<P>(),
+            qos,
+        )
+        .open_or_create()
+    })
     .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
 }
 
@@ -150,14 +177,16 @@ pub(crate) fn open_bytes(
     role: Role,
 ) -> Result<PortFactory<Ipc, [u8], ()>, RuntimeError> {
     let iox = connect_if_client(actor, name, role)?;
-    configure(
-        actor
-            .node()
-            .service_builder(&iox)
-            .publish_subscribe::<[u8]>(),
-        qos,
-    )
-    .open_or_create()
+    retry_transient(|| {
+        configure(
+            actor
+                .node()
+                .service_builder(&iox)
+                .publish_subscribe::<[u8]>(),
+            qos,
+        )
+        .open_or_create()
+    })
     .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))
 }
 
@@ -166,15 +195,18 @@ pub(crate) fn open_event(
     name: &str,
     qos: Qos,
 ) -> Result<iceoryx2::service::port_factory::event::PortFactory<Ipc>, RuntimeError> {
-    actor
-        .node()
-        .service_builder(&iox_name(name)?)
-        .event()
-        .max_notifiers(qos.max_publishers)
-        .max_listeners(qos.max_subscribers)
-        .max_nodes(qos.max_publishers + qos.max_subscribers)
-        .open_or_create()
-        .map_err(|e| RuntimeError::ipc(format!("opening event `{name}`"), e))
+    let iox = iox_name(name)?;
+    retry_transient(|| {
+        actor
+            .node()
+            .service_builder(&iox)
+            .event()
+            .max_notifiers(qos.max_publishers)
+            .max_listeners(qos.max_subscribers)
+            .max_nodes(qos.max_publishers + qos.max_subscribers)
+            .open_or_create()
+    })
+    .map_err(|e| RuntimeError::ipc(format!("opening event `{name}`"), e))
 }
 
 /// The notifier of the event service next to `name`.

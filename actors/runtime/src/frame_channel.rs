@@ -36,20 +36,22 @@ const QOS: temper_protocol::Qos = temper_protocol::Qos {
 fn open_frames(actor: &Actor, role: Role) -> Result<(String, FrameService), RuntimeError> {
     let name = full_name(actor, Scope::Rig, FRAME_PATH);
     let iox = connect_if_client(actor, &name, role)?;
-    let service = actor
-        .node()
-        .service_builder(&iox)
-        .publish_subscribe::<[Point]>()
-        .user_header::<FrameHeader>()
-        .subscriber_max_buffer_size(QOS.buffer)
-        .subscriber_max_borrowed_samples(2)
-        .history_size(QOS.history)
-        .max_publishers(QOS.max_publishers)
-        .max_subscribers(QOS.max_subscribers)
-        .max_nodes(QOS.max_publishers + QOS.max_subscribers)
-        .enable_safe_overflow(QOS.safe_overflow)
-        .open_or_create()
-        .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
+    let service = crate::channel::retry_transient(|| {
+        actor
+            .node()
+            .service_builder(&iox)
+            .publish_subscribe::<[Point]>()
+            .user_header::<FrameHeader>()
+            .subscriber_max_buffer_size(QOS.buffer)
+            .subscriber_max_borrowed_samples(2)
+            .history_size(QOS.history)
+            .max_publishers(QOS.max_publishers)
+            .max_subscribers(QOS.max_subscribers)
+            .max_nodes(QOS.max_publishers + QOS.max_subscribers)
+            .enable_safe_overflow(QOS.safe_overflow)
+            .open_or_create()
+    })
+    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
     Ok((name, service))
 }
 

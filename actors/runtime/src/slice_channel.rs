@@ -63,20 +63,22 @@ fn open_slices<H: SliceHeader>(
 ) -> Result<(String, SliceService<H>), RuntimeError> {
     let name = full_name(actor, Scope::Rig, path);
     let iox = connect_if_client(actor, &name, role)?;
-    let service = actor
-        .node()
-        .service_builder(&iox)
-        .publish_subscribe::<[Point]>()
-        .user_header::<H>()
-        .subscriber_max_buffer_size(QOS.buffer)
-        .subscriber_max_borrowed_samples(2)
-        .history_size(QOS.history)
-        .max_publishers(QOS.max_publishers)
-        .max_subscribers(QOS.max_subscribers)
-        .max_nodes(QOS.max_publishers + QOS.max_subscribers)
-        .enable_safe_overflow(QOS.safe_overflow)
-        .open_or_create()
-        .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
+    let service = crate::channel::retry_transient(|| {
+        actor
+            .node()
+            .service_builder(&iox)
+            .publish_subscribe::<[Point]>()
+            .user_header::<H>()
+            .subscriber_max_buffer_size(QOS.buffer)
+            .subscriber_max_borrowed_samples(2)
+            .history_size(QOS.history)
+            .max_publishers(QOS.max_publishers)
+            .max_subscribers(QOS.max_subscribers)
+            .max_nodes(QOS.max_publishers + QOS.max_subscribers)
+            .enable_safe_overflow(QOS.safe_overflow)
+            .open_or_create()
+    })
+    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
     Ok((name, service))
 }
 
