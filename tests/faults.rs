@@ -67,13 +67,14 @@ fn results_are_the_same_on_one_rig_four_rigs_and_under_kill_9_of_random_actors()
 
     // The fault run: kill -9 a random actor of the run every 150–400 ms while trials flow.
     let out = dir.join("faulty");
+    let log = dir.join("faulty.log");
     let mut cmd = temper();
     cmd.arg("run")
         .arg(experiment(&dir, 2))
         .arg("--out")
         .arg(&out)
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null());
+        .stderr(std::fs::File::create(&log).unwrap());
     let mut orch = Guard::spawn(cmd);
     let domain = orchestrator_domain(orch.pid());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);

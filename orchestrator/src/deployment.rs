@@ -381,7 +381,7 @@ async fn supervise(
     }
     let mut pool = RigPool::default();
     for rig in &exp.rigs {
-        let ids = spawn_rig(exp, stage, rig, procs)?;
+        let ids = spawn_rig(exp, stage, rig, &rig.id, procs)?;
         pool.add(&rig.id, ids);
     }
     let mut queue: VecDeque<usize> = stage.runs.iter().copied().collect();
@@ -399,7 +399,7 @@ async fn supervise(
             let id = procs
                 .spawn(
                     ActorKind::Learner,
-                    &rig,
+                    &pool.instance(&rig),
                     &config,
                     Purpose::Learner {
                         run,
@@ -504,7 +504,7 @@ async fn supervise(
                                 let backoff = exp.supervision.backoff_s * f64::from(1u32 << (n - 1).min(6));
                                 tokio::time::sleep(Duration::from_secs_f64(backoff)).await;
                                 let spec = exp.rigs.iter().find(|r| &r.id == rig).expect("a rig of the experiment");
-                                let ids = spawn_rig(exp, stage, spec, procs)?;
+                                let ids = spawn_rig(exp, stage, spec, &pool.instance(rig), procs)?;
                                 pool.add(rig, ids);
                                 journal.append(&Event::RigRestarted {
                                     rig: rig.clone(),
@@ -570,18 +570,20 @@ async fn supervise(
     }
 }
 
-/// Starts the actors of `rig` for the stage's kind; returns their process-table ids.
+/// Starts the actors of `rig` for the stage's kind, serving as `instance` (see
+/// [`RigPool::instance`]); returns their process-table ids.
 fn spawn_rig(
     exp: &Experiment,
     stage: &Stage<'_>,
     rig: &crate::experiment::RigSpec,
+    instance: &str,
     procs: &mut Processes,
 ) -> anyhow::Result<Vec<usize>> {
     let mut ids = Vec::new();
     for (kind, config) in rig_actors(exp, stage.kind, rig, stage.out)? {
         ids.push(
             procs
-                .spawn(kind, &rig.id, &config, Purpose::Rig(rig.id.clone()))?
+                .spawn(kind, instance, &config, Purpose::Rig(rig.id.clone()))?
                 .id,
         );
     }

@@ -87,6 +87,16 @@ impl RigPool {
         }
     }
 
+    /// The name `rig`'s actors serve under (`--rig`): the rig id, with `-r<n>` after its n-th
+    /// restart, so a restarted rig's services are new ones and nothing its crashed actors left
+    /// half-done (iceoryx2 cleans that up on its own) can hold up their successors.
+    pub fn instance(&self, rig: &str) -> String {
+        match self.slots.get(rig).map_or(0, |s| s.restarts) {
+            0 => rig.to_string(),
+            n => format!("{rig}-r{n}"),
+        }
+    }
+
     /// Rigs that can still take runs.
     pub fn usable(&self) -> usize {
         self.slots.values().filter(|s| !s.quarantined).count()
@@ -134,8 +144,10 @@ mod tests {
         assert!(!pool.has_free());
         let (tx, _rx) = tokio::sync::mpsc::unbounded_channel();
         let procs = Processes::new("test_", tx);
+        assert_eq!(pool.instance("rig1"), "rig1");
         assert_eq!(pool.fault("rig1", &procs, 1), Fault::Restart(1));
         assert_eq!(pool.rig_of(3), None, "the old actors are stale");
+        assert_eq!(pool.instance("rig1"), "rig1-r1");
         pool.add("rig1", vec![4, 5]);
         assert_eq!(pool.take().as_deref(), Some("rig1"));
         assert_eq!(pool.fault("rig1", &procs, 1), Fault::Quarantined);
