@@ -70,57 +70,6 @@ struct RunState {
     done: bool,
 }
 
-/// What an earlier start of the experiment left in its journal.
-struct Earlier {
-    /// Runs whose end was journaled.
-    finished: HashSet<String>,
-    /// Records already journaled.
-    seen: Seen,
-    torn_bytes: u64,
-}
-
-/// Reads the journal of the experiment being resumed; cuts a torn last line first.
-fn earlier(exp: &Experiment, out: &Path) -> anyhow::Result<Earlier> {
-    let path = out.join(JOURNAL_FILE);
-    if !path.exists() {
-        anyhow::bail!(
-            "--resume {}: no {JOURNAL_FILE} there to resume",
-            out.display()
-        );
-    }
-    let torn_bytes = crate::journal::cut_torn_tail(&path)?;
-    let mut e = Earlier {
-        finished: HashSet::new(),
-        seen: Seen::new(),
-        torn_bytes,
-    };
-    for ev in crate::journal::read(&path)? {
-        match ev {
-            Event::ExperimentStarted { seed, .. } if seed != exp.seed => anyhow::bail!(
-                "--resume {}: the journal's experiment seed is {seed}, the file's {}: resuming \
-                 would mix two experiments",
-                out.display(),
-                exp.seed
-            ),
-            Event::RunFinished { run_id, .. } => {
-                e.finished.insert(run_id);
-            }
-            Event::Trial { run_id, record, .. } => {
-                e.seen.insert((run_id, 2, record.trial));
-            }
-            Event::Episode { record, .. } => {
-                e.seen.insert((
-                    record.run_id,
-                    u8::from(record.phase == Phase::Greedy),
-                    record.episode,
-                ));
-            }
-            _ => {}
-        }
-    }
-    Ok(e)
-}
-
 /// Runs `exp` with outputs in `out`; returns how it ended. With `resume`, `out` holds the
 /// journal of an earlier start: its finished runs are skipped, unfinished ones run again from
 /// their seed (records already journaled are not journaled twice), and runs the grid gained
@@ -131,7 +80,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
     let earlier = if resume {
-        Some(earlier(exp, out)?)
+        Some(crate::resume::earlier(exp, out)?)
     } else if out.join(JOURNAL_FILE).exists() {
         anyhow::bail!(
             "{} already holds a journal: resume it (--resume {}), choose another output folder \
@@ -267,7 +216,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
 const EXIT_GRACE: Duration = Duration::from_secs(5);
 
 /// Records journaled so far: (run id, what, index) with what = 0 training, 1 greedy, 2 trial.
-type Seen = HashSet<(String, u8, u32)>;
+pub(crate) type Seen = HashSet<(String, u8, u32)>;
 
 /// Journals an episode or trial record once; a duplicate or a record of an unknown run is
 /// reported, not written. Other reports are ignored here.

@@ -19,6 +19,7 @@ pub mod journal;
 pub mod plots;
 pub mod processes;
 pub mod report;
+pub mod resume;
 pub mod rig_pool;
 pub mod rig_setup;
 pub mod runs;
