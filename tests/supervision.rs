@@ -66,11 +66,11 @@ fn with_restart_never_a_rig_actor_killed_mid_run_fails_the_run_with_its_exit_sta
 }
 
 #[test]
-fn a_hung_learner_is_detected_by_its_missing_heartbeat() {
+fn with_restart_never_a_hung_learner_is_detected_by_its_missing_heartbeat() {
     let dir = scratch("sup-hang");
     let (mut orch, domain, learner) = start(
         &dir,
-        "\n[timeouts]\nactivity_s = 2.0\nstop_s = 1.0\n",
+        "\n[timeouts]\nactivity_s = 2.0\nstop_s = 1.0\n[supervision]\nrestart = \"never\"\n",
         "learner",
     );
     // SAFETY: kill() of a process of our own test run.
@@ -80,5 +80,42 @@ fn a_hung_learner_is_detected_by_its_missing_heartbeat() {
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("sent no heartbeat for 2s"), "{err}");
     assert_clean(&domain, &dir);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_hung_learner_is_killed_and_its_run_goes_again_with_the_same_results() {
+    let dir = scratch("sup-hang-restart");
+    let timeouts = "\n[timeouts]\nactivity_s = 2.0\nstop_s = 1.0\n";
+    let (mut orch, domain, learner) = start(&dir, timeouts, "learner");
+    std::thread::sleep(Duration::from_millis(300));
+    // SAFETY: kill() of a process of our own test run.
+    unsafe { libc::kill(learner as i32, libc::SIGSTOP) };
+    let status = orch.wait_for(Duration::from_secs(120));
+    let err = stderr_of(&mut orch);
+    assert!(status.success(), "{err}");
+    assert!(err.contains("sent no heartbeat for 2s"), "{err}");
+    let events = journal(&dir.join("out"));
+    assert!(
+        events.iter().any(|e| e["event"] == "run-aborted"),
+        "the hung attempt is journaled as aborted"
+    );
+    assert!(processes_with_arg(&domain).is_empty());
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    // The same experiment uninterrupted gives the same bytes.
+    let exp = dir.join("coin-supervised.toml");
+    let (status, out, err) = run(
+        {
+            let mut cmd = temper();
+            cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("ref"));
+            cmd
+        },
+        Duration::from_secs(120),
+    );
+    assert!(status.success(), "{out}\n{err}");
+    assert_eq!(
+        std::fs::read(dir.join("out/coin_summary.csv")).unwrap(),
+        std::fs::read(dir.join("ref/coin_summary.csv")).unwrap()
+    );
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -485,13 +485,20 @@ async fn supervise(
             _ = activity_check.tick() => {
                 if let Some(p) = procs.silent_for(activity) {
                     let why = format!("{} sent no heartbeat for {activity:?}: it hangs", p.describe());
-                    journal.append(&Event::ActorFailed {
-                        kind: p.kind.name().into(),
-                        rig: p.scope().into(),
-                        pid: p.pid,
-                        status: "no heartbeat".into(),
-                    })?;
-                    return Ok(Outcome::Failed(why));
+                    if exp.supervision.restart == Restart::Never {
+                        journal.append(&Event::ActorFailed {
+                            kind: p.kind.name().into(),
+                            rig: p.scope().into(),
+                            pid: p.pid,
+                            status: "no heartbeat".into(),
+                        })?;
+                        return Ok(Outcome::Failed(why));
+                    }
+                    // A hung process is a fault like a dead one: killed, its exit then aborts
+                    // the run and restarts the rig as for any other death.
+                    eprintln!("temper: {why}: killing it");
+                    procs.signal(p.id, libc::SIGKILL);
+                    procs.heard(p.id);
                 }
             }
             _ = sleep_until(grace_deadline) => {

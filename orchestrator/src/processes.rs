@@ -145,6 +145,14 @@ impl Processes {
         }
     }
 
+    /// Counts process `id` as heard of now (so a process being killed is not found silent
+    /// again before its exit arrives).
+    pub fn heard(&mut self, id: usize) {
+        if let Some(p) = self.procs.get_mut(id) {
+            p.last_heard = Instant::now();
+        }
+    }
+
     /// A running process that has not been heard of for longer than `limit`.
     pub fn silent_for(&self, limit: Duration) -> Option<&Proc> {
         self.running().find(|p| p.last_heard.elapsed() > limit)

@@ -14,7 +14,8 @@
 //! - **Scene.** [`World::reset`] seeds one `ChaCha8Rng` with the episode seed and draws, in this
 //!   order, the coin's centre (uniform in ±60 mm around the camera origin), its diameter
 //!   (uniform in 25.2–31.9 mm, Table IV's area filter) and a contact jitter. Fingers open; the
-//!   tool stays where it is. Every later draw of the episode comes from the same RNG, so an
+//!   tool goes back to its initial position, so an episode never depends on where an earlier
+//!   one (or an aborted attempt) left it. Every later draw of the episode comes from the same RNG, so an
 //!   episode's outcome depends only on (seed, commands).
 //! - **Fingers.** Two servos (ids 1, 2) with S1 Table II counts. A write moves each finger to
 //!   its goal clamped to `[closed, open]` (the tendon's travel). Load: 0 while free, the close

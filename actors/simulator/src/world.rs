@@ -80,9 +80,11 @@ impl World {
         }
     }
 
-    /// A fresh scene from `episode_seed`: a new coin on the table, fingers open, the tool where
-    /// it is, the clock running on.
+    /// A fresh scene from `episode_seed`: a new coin on the table, fingers open, the tool back
+    /// at its initial position (so an episode never depends on where an earlier one, or an
+    /// aborted attempt, left it), the clock running on.
     pub fn reset(&mut self, episode_seed: u64) {
+        self.tool_m = self.arm.initial_tool_m;
         self.rng = ChaCha8Rng::seed_from_u64(episode_seed);
         self.episode_seed = episode_seed;
         self.coin = Coin::draw(&self.coin_cfg, &mut self.rng);
