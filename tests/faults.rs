@@ -106,6 +106,11 @@ fn results_are_the_same_on_one_rig_four_rigs_and_under_kill_9_of_random_actors()
         outputs(&out) == reference,
         "the fault run's results differ (killed {killed:?})"
     );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(
+        report.contains("## Faults and restarts") && report.contains("rig restart(s)"),
+        "the report counts the restarts"
+    );
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
     std::fs::remove_dir_all(&dir).unwrap();

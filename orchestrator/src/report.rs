@@ -81,8 +81,57 @@ pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
         }
         out.tables.push('\n');
     }
+    md.push_str(&faults_md(&events));
     std::fs::write(dir.join("report.md"), md)?;
     Ok(out)
+}
+
+/// The faults section: aborted attempts, rig restarts and quarantines, resumes, each listed.
+fn faults_md(events: &[journal::Event]) -> String {
+    use journal::Event;
+    let mut md = String::from("## Faults and restarts\n\n");
+    let mut lines = Vec::new();
+    for e in events {
+        match e {
+            Event::RunAborted {
+                run_id,
+                rig,
+                reason,
+                attempt,
+            } => lines.push(format!(
+                "- run `{run_id}` on {rig} aborted (attempt {attempt}): {reason}"
+            )),
+            Event::RigRestarted {
+                rig,
+                restarts,
+                reason,
+            } => lines.push(format!("- {rig} restarted ({restarts}): {reason}")),
+            Event::RigQuarantined { rig, reason } => {
+                lines.push(format!("- {rig} **quarantined**: {reason}"))
+            }
+            Event::ExperimentResumed { finished, runs, .. } => {
+                lines.push(format!("- resumed with {finished} of {runs} runs finished"))
+            }
+            _ => {}
+        }
+    }
+    if lines.is_empty() {
+        md.push_str("None: no actor died, no run was aborted, no rig restarted.\n");
+    } else {
+        let count = |k: &str| lines.iter().filter(|l| l.contains(k)).count();
+        let _ = writeln!(
+            md,
+            "{} aborted attempt(s), {} rig restart(s), {} quarantine(s), {} resume(s). Every \
+             aborted run went again from its seed; its records are the same.\n",
+            count(" aborted (attempt"),
+            count(" restarted ("),
+            count("**quarantined**"),
+            count("resumed with")
+        );
+        md.push_str(&lines.join("\n"));
+        md.push('\n');
+    }
+    md
 }
 
 /// The number of pairs the runs on `object` used: the fixture's size (None for live pairs or an
