@@ -4,7 +4,6 @@ use std::time::Duration;
 
 use temper_protocol::Header;
 use temper_protocol::s0_trial::{SimToolCommand, SimToolCommandTopic, SimToolStateTopic};
-use temper_runtime::channel::Role;
 use temper_runtime::{Actor, Receiver, RuntimeError, Sender, SpinBudget};
 
 use crate::backend::BackendFault;
@@ -30,9 +29,10 @@ impl<'a> SimTool<'a> {
         connect_timeout: Duration,
         reply_timeout: Duration,
     ) -> Result<Self, RuntimeError> {
-        let rx = Receiver::<SimToolStateTopic>::open(actor, Role::Connect(connect_timeout))?;
-        let tx = Sender::<SimToolCommandTopic>::open(actor, Role::Connect(connect_timeout))?;
-        tx.wait_for_receiver(actor, connect_timeout)?;
+        let (tx, rx) = crate::sim::open_sim_link::<SimToolCommandTopic, SimToolStateTopic>(
+            actor,
+            connect_timeout,
+        )?;
         Ok(Self {
             actor,
             tx,

@@ -20,6 +20,18 @@ pub struct SimArm<'a> {
     reply_timeout: Duration,
 }
 
+/// Opens a command/state link to the rig's simulator as a client and waits until the
+/// simulator receives commands (a simulator of another protocol version is refused).
+pub(crate) fn open_sim_link<C: temper_protocol::Topic, S: temper_protocol::Topic>(
+    actor: &Actor,
+    connect_timeout: Duration,
+) -> Result<(Sender<C>, Receiver<S>), RuntimeError> {
+    let rx = Receiver::<S>::open(actor, Role::Connect(connect_timeout))?;
+    let tx = Sender::<C>::open(actor, Role::Connect(connect_timeout))?;
+    tx.wait_for_receiver(actor, connect_timeout)?;
+    Ok((tx, rx))
+}
+
 impl<'a> SimArm<'a> {
     /// Connects to the rig's simulator, waiting up to `connect_timeout` for it to serve the arm
     /// bus (a simulator of another protocol version is refused).
@@ -28,9 +40,8 @@ impl<'a> SimArm<'a> {
         connect_timeout: Duration,
         reply_timeout: Duration,
     ) -> Result<Self, RuntimeError> {
-        let rx = Receiver::<SimArmStateTopic>::open(actor, Role::Connect(connect_timeout))?;
-        let tx = Sender::<SimArmCommandTopic>::open(actor, Role::Connect(connect_timeout))?;
-        tx.wait_for_receiver(actor, connect_timeout)?;
+        let (tx, rx) =
+            open_sim_link::<SimArmCommandTopic, SimArmStateTopic>(actor, connect_timeout)?;
         Ok(Self {
             actor,
             tx,

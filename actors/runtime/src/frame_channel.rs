@@ -9,50 +9,22 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::sample::Sample;
-use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use temper_protocol::Scope;
 use temper_protocol::frame::{FRAME_PATH, FrameHeader};
 
-use crate::channel::{
-    Ipc, Role, Wakeable, block_on, connect_if_client, full_name, open_listener, open_notifier,
-};
+use crate::channel::{Ipc, Role, Wakeable, block_on, open_listener, open_notifier};
 use crate::{Actor, RuntimeError, now_ns};
 
 /// One point of an organized cloud.
 pub type Point = [f32; 3];
 
-type FrameService = PortFactory<Ipc, [Point], FrameHeader>;
+type FrameService = crate::slice_channel::SliceService<FrameHeader>;
 
-/// Frame QoS: one publisher, a few readers (perception, a capture tool), no history, and a
-/// queue of one: a stale frame is never worth reading.
-const QOS: temper_protocol::Qos = temper_protocol::Qos {
-    buffer: 1,
-    history: 0,
-    max_publishers: 1,
-    max_subscribers: 3,
-    safe_overflow: true,
-};
+/// Frame QoS: the slice channel's (one publisher, a few readers such as perception and a
+/// capture tool, no history, a queue of one: a stale frame is never worth reading).
+const QOS: temper_protocol::Qos = crate::slice_channel::QOS;
 
 fn open_frames(actor: &Actor, role: Role) -> Result<(String, FrameService), RuntimeError> {
-    let name = full_name(actor, Scope::Rig, FRAME_PATH);
-    let iox = connect_if_client(actor, &name, role)?;
-    let service = crate::channel::retry_transient(|| {
-        actor
-            .node()
-            .service_builder(&iox)
-            .publish_subscribe::<[Point]>()
-            .user_header::<FrameHeader>()
-            .subscriber_max_buffer_size(QOS.buffer)
-            .subscriber_max_borrowed_samples(2)
-            .history_size(QOS.history)
-            .max_publishers(QOS.max_publishers)
-            .max_subscribers(QOS.max_subscribers)
-            .max_nodes(QOS.max_publishers + QOS.max_subscribers)
-            .enable_safe_overflow(QOS.safe_overflow)
-            .open_or_create()
-    })
-    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
-    Ok((name, service))
+    crate::slice_channel::open_slices::<FrameHeader>(actor, FRAME_PATH, role)
 }
 
 /// The camera's end: loans a frame, lets the caller write every point in place, sends it.

@@ -45,10 +45,10 @@ impl SliceHeader for FrameHeader {
     }
 }
 
-type SliceService<H> = PortFactory<Ipc, [Point], H>;
+pub(crate) type SliceService<H> = PortFactory<Ipc, [Point], H>;
 
 /// One publisher, a few readers, no history, the newest sample wins.
-const QOS: temper_protocol::Qos = temper_protocol::Qos {
+pub(crate) const QOS: temper_protocol::Qos = temper_protocol::Qos {
     buffer: 1,
     history: 0,
     max_publishers: 1,
@@ -56,7 +56,7 @@ const QOS: temper_protocol::Qos = temper_protocol::Qos {
     safe_overflow: true,
 };
 
-fn open_slices<H: SliceHeader>(
+pub(crate) fn open_slices<H: SliceHeader>(
     actor: &Actor,
     path: &str,
     role: Role,
