@@ -11,6 +11,7 @@ use temper_runtime::{Actor, ActorArgs, Flow, Receiver, RuntimeError, Sender};
 use crate::backend::ArmBackend;
 use crate::config::{Backend, Config, Mode};
 use crate::driver::Driver;
+use crate::dynamixel::DynamixelJoints;
 use crate::s0_backend::ToolBackend;
 use crate::s0_driver::S0Driver;
 use crate::s0_sim::SimTool;
@@ -44,6 +45,22 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 s.orientation_tolerance_rad,
             );
             serve_s0(&actor, driver)
+        }
+        (Mode::Graspability, Backend::Dynamixel) => {
+            let joints = DynamixelJoints::open(&s.dynamixel).with_context(|| {
+                format!("opening the arm's Dynamixel bus {}", s.dynamixel.bus.port)
+            })?;
+            let driver = S0Driver::new(
+                s.motion,
+                joints,
+                f64::from(s.reach_tolerance_m),
+                s.orientation_tolerance_rad,
+            );
+            serve_s0(&actor, driver)
+        }
+        // Refused by `Config::validate`.
+        (Mode::Coin, Backend::Dynamixel) => {
+            anyhow::bail!("the dynamixel arm backend drives S0's Cyton (mode `graspability`)")
         }
     }
 }

@@ -53,6 +53,10 @@ pub enum BackendFault {
     /// The actor is shutting down.
     #[error("the arm driver is shutting down")]
     Shutdown,
+    /// A Dynamixel bus exchange failed (checksum, timeout, error bits, stuck servo, a goal
+    /// outside the joint limits, …), with its reason.
+    #[error(transparent)]
+    Bus(#[from] temper_servo_bus::BusFault),
 }
 
 /// An arm that moves its tool to a position in the base frame.

@@ -5,6 +5,7 @@ use std::time::Duration;
 use serde::{Deserialize, Serialize};
 use temper_protocol::arm::ArmMotion;
 
+use crate::dynamixel::ArmDynamixel;
 use crate::envelope::{Envelope, EnvelopeError};
 use crate::geometry::RigGeometry;
 use crate::motion_config::{MotionConfig, MotionConfigError};
@@ -17,6 +18,9 @@ pub enum Backend {
     /// The simulator's arm bus.
     #[default]
     Sim,
+    /// S0's Cyton on a Dynamixel bus ([`crate::DynamixelJoints`], `graspability` mode only:
+    /// S1's ABB arm has no Dynamixel bus), configured by `dynamixel`.
+    Dynamixel,
 }
 
 /// Which rig the driver serves: the goals it answers and the arm it moves.
@@ -56,6 +60,8 @@ pub struct Config {
     pub orientation_tolerance_deg: f64,
     /// S0 motion settings (used in `graspability` mode).
     pub motion: MotionConfig,
+    /// The Cyton's Dynamixel bus (`backend = "dynamixel"`).
+    pub dynamixel: ArmDynamixel,
 }
 
 impl Default for Config {
@@ -71,6 +77,7 @@ impl Default for Config {
             reach_tolerance_m: 0.005,
             orientation_tolerance_deg: 1.0,
             motion: MotionConfig::default(),
+            dynamixel: ArmDynamixel::default(),
         }
     }
 }
@@ -94,6 +101,8 @@ pub struct Settings {
     pub orientation_tolerance_rad: f64,
     /// S0 motion settings, validated.
     pub motion: MotionConfig,
+    /// The Cyton's Dynamixel bus, validated when it is the backend.
+    pub dynamixel: ArmDynamixel,
 }
 
 /// A configuration value that cannot be used.
@@ -116,6 +125,9 @@ pub enum ConfigError {
     /// The S0 motion settings are unusable.
     #[error("`motion.{}`: {}", .0.field, .0.problem)]
     Motion(MotionConfigError),
+    /// The Dynamixel backend is unusable (or asked for in `coin` mode).
+    #[error("`dynamixel`: {0}")]
+    Dynamixel(String),
     /// A duration or tolerance is not positive.
     #[error("`{field}` = {value} must be a positive number")]
     NotPositive {
@@ -175,6 +187,17 @@ impl Config {
             });
         }
         self.motion.validate().map_err(ConfigError::Motion)?;
+        if self.backend == Backend::Dynamixel {
+            if self.mode != Mode::Graspability {
+                return Err(ConfigError::Dynamixel(
+                    "drives S0's Cyton (mode `graspability`); S1's ABB arm has no Dynamixel bus"
+                        .into(),
+                ));
+            }
+            if let Some(p) = self.dynamixel.problem() {
+                return Err(ConfigError::Dynamixel(p));
+            }
+        }
         Ok(Settings {
             mode: self.mode,
             backend: self.backend,
@@ -184,6 +207,7 @@ impl Config {
             reach_tolerance_m: tol,
             orientation_tolerance_rad: deg.to_radians(),
             motion: self.motion.clone(),
+            dynamixel: self.dynamixel.clone(),
         })
     }
 }
@@ -213,7 +237,23 @@ mod tests {
         .unwrap();
         assert_eq!(c.envelope.x, [0.2, 0.7]);
         assert_eq!(c.envelope.max_reach_m, 0.81);
-        assert!(serde_json::from_str::<Config>(r#"{"backend":"dynamixel"}"#).is_err());
+        assert!(serde_json::from_str::<Config>(r#"{"backend":"ros"}"#).is_err());
+        let c: Config = serde_json::from_str(
+            r#"{"mode":"graspability","backend":"dynamixel","dynamixel":{"bus":{"port":"/dev/pts/3","baud":1000000}}}"#,
+        )
+        .unwrap();
+        let s = c.validate().unwrap();
+        assert_eq!(
+            (s.dynamixel.bus.baud, s.dynamixel.joint_ids[6]),
+            (1_000_000, 6)
+        );
+        let coin: Config = serde_json::from_str(r#"{"backend":"dynamixel"}"#).unwrap();
+        assert!(
+            coin.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("graspability")
+        );
         let e = serde_json::from_str::<Config>(r#"{"envelope":{"w":[0,1]}}"#).unwrap_err();
         assert!(e.to_string().contains("`w`"), "{e}");
     }

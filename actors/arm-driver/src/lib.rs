@@ -1,7 +1,8 @@
 //! temper-arm-driver: the arm actor of a rig. It turns the S1 arm motions (home, over the
 //! coin, away; SPEC §4) into tool goals in the arm's base frame, refuses every goal outside
 //! the safety envelope (a box cut by the ABB IRB 140's 810 mm reach, SPEC §5) without moving,
-//! and moves the rest on a backend: `sim` (the simulator's arm bus); a Dynamixel arm later.
+//! and moves the rest on a backend: `sim` (the simulator's arm bus), or for S0's Cyton
+//! `dynamixel` ([`DynamixelJoints`]: joints 0–6 on a Dynamixel bus).
 //!
 //! S0 (the Robai Cyton Veta, `temper_protocol::cyton`): [`plan_grasp`] turns a grasp pair and
 //! an action (approach ω, slide |R_v|; SPEC §3) into a checked [`Plan`] of pre-grasp, grasp,
@@ -21,6 +22,7 @@ pub mod approach;
 pub mod backend;
 pub mod config;
 pub mod driver;
+pub mod dynamixel;
 pub mod envelope;
 pub mod geometry;
 pub mod grasp_plan;
@@ -39,6 +41,7 @@ pub use actor::run;
 pub use backend::{ArmBackend, BackendFault};
 pub use config::{Backend, Config, ConfigError, Mode, Settings};
 pub use driver::Driver;
+pub use dynamixel::{ArmDynamixel, DynamixelJoints};
 pub use envelope::{Envelope, EnvelopeError};
 pub use geometry::RigGeometry;
 pub use planner::{GoalError, Planner, Poses};

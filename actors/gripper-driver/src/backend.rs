@@ -11,6 +11,9 @@ pub enum BackendKind {
     /// The simulator's servo bus over iceoryx2 ([`crate::SimBackend`]).
     #[default]
     Sim,
+    /// A Dynamixel bus on a serial port (a USB2Dynamixel, or the emulator's pty):
+    /// [`crate::DynamixelFingers`], [`crate::DynamixelCyton`], configured by `dynamixel`.
+    Dynamixel,
 }
 
 /// Present position and load of both finger servos, and the device's clock.
@@ -49,6 +52,10 @@ pub enum BackendFault {
     /// The transport to the bus failed (no peer, IPC error, shutdown).
     #[error("servo bus transport: {0}")]
     Transport(String),
+    /// A Dynamixel bus exchange failed (checksum, timeout, error bits, stuck servo, a goal
+    /// outside the hard limits, …), with its reason.
+    #[error(transparent)]
+    Bus(#[from] temper_servo_bus::BusFault),
 }
 
 /// Present position and load of one servo (the Cyton gripper's), and the device's clock.

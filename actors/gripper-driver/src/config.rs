@@ -4,6 +4,8 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
+use temper_servo_bus::{BusConfig, BusConfigError};
+
 use crate::{BackendKind, FingerCalibration, Fingers, STEP_COUNTS, STEPS};
 
 /// Which gripper the driver serves.
@@ -24,8 +26,12 @@ pub enum GripperModel {
 pub struct Config {
     /// The gripper: S1 `two-finger` or S0 `cyton`.
     pub model: GripperModel,
-    /// Which backend drives the servos (`"sim"`).
+    /// Which backend drives the servos (`"sim"` or `"dynamixel"`).
     pub backend: BackendKind,
+    /// The Dynamixel bus (`backend = "dynamixel"`): port, baud, protocol, addresses, timeout,
+    /// retries. Defaults: S1's MX-28 bus (SPEC §4). Ids: `servo_ids` (two-finger), servo 7
+    /// (Cyton, SPEC §5).
+    pub dynamixel: BusConfig,
     /// Calibration of finger 1 (the nail finger) and finger 2 (S1 Table II).
     pub fingers: [FingerCalibration; 2],
     /// Dynamixel ids of finger 1 and finger 2 on the bus.
@@ -43,6 +49,7 @@ impl Default for Config {
         Self {
             model: GripperModel::TwoFinger,
             backend: BackendKind::Sim,
+            dynamixel: BusConfig::default(),
             fingers: [FingerCalibration::FINGER1, FingerCalibration::FINGER2],
             servo_ids: [1, 2],
             step_counts: STEP_COUNTS,
@@ -80,6 +87,9 @@ pub enum ConfigError {
     /// Both fingers on one servo id.
     #[error("servo ids must differ, both are {0}")]
     SameServo(u8),
+    /// The Dynamixel bus configuration is unusable.
+    #[error(transparent)]
+    Bus(#[from] BusConfigError),
     /// A timeout that is not a positive finite number of seconds.
     #[error("{name} must be a positive number of seconds, is {value}")]
     Timeout {
@@ -125,6 +135,9 @@ impl Config {
         }
         self.connect_timeout()?;
         self.reply_timeout()?;
+        if self.backend == BackendKind::Dynamixel {
+            self.dynamixel.validate()?;
+        }
         Ok(())
     }
 
@@ -174,7 +187,19 @@ mod tests {
     #[test]
     fn rejects_unknown_fields_and_bad_values() {
         assert!(serde_json::from_str::<Config>(r#"{"bakend":"sim"}"#).is_err());
-        assert!(serde_json::from_str::<Config>(r#"{"backend":"dynamixel"}"#).is_err());
+        assert!(serde_json::from_str::<Config>(r#"{"backend":"ros"}"#).is_err());
+        let dxl: Config = serde_json::from_str(
+            r#"{"backend":"dynamixel","dynamixel":{"port":"/dev/pts/5","retries":0}}"#,
+        )
+        .expect("a dynamixel config parses");
+        assert_eq!(dxl.validate(), Ok(()));
+        assert_eq!(
+            (dxl.dynamixel.port.as_str(), dxl.dynamixel.baud),
+            ("/dev/pts/5", 57_600)
+        );
+        let mut bad_bus = dxl.clone();
+        bad_bus.dynamixel.retries = 2;
+        assert!(matches!(bad_bus.validate(), Err(ConfigError::Bus(_))));
         let mut c = Config::default();
         c.fingers[1].closed = 700;
         assert!(matches!(

@@ -9,8 +9,9 @@
 //! - [`Fingers`] and [`FingerCalibration`]: the pure state encoding and [`Fingers::plan_step`].
 //! - [`GripperService`]: one command in, one status out, around any [`GripperBackend`].
 //! - [`CytonGripper`]: S0's model, the Cyton Veta's one gripper servo: open, close, query.
-//! - [`SimBackend`], [`SimCytonBackend`]: the simulator's servo bus over iceoryx2 (a Dynamixel
-//!   backend comes later).
+//! - [`SimBackend`], [`SimCytonBackend`]: the simulator's servo bus over iceoryx2.
+//! - [`DynamixelFingers`], [`DynamixelCyton`]: the same servos on a Dynamixel bus
+//!   (`temper-servo-bus`), real or emulated.
 //! - [`run`]: the actor serving `gripper/command` → `gripper/status` with the configured
 //!   [`GripperModel`].
 
@@ -21,6 +22,7 @@ mod calibration;
 mod command;
 mod config;
 mod cyton_gripper;
+mod dynamixel_backend;
 mod plan;
 mod serve;
 mod sim_backend;
@@ -32,6 +34,7 @@ pub use calibration::{FingerCalibration, Fingers, STEP_COUNTS, STEPS, load_magni
 pub use command::{CommandError, GripperRequest, GripperService, decode};
 pub use config::{Config, ConfigError, GripperModel};
 pub use cyton_gripper::{CytonGripper, CytonRequest, decode_cyton};
+pub use dynamixel_backend::{DynamixelCyton, DynamixelFingers};
 pub use plan::StepPlan;
 pub use serve::run;
 pub use sim_backend::{SimBackend, SimCytonBackend, reading_from, readings_from};

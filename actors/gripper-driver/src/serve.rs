@@ -11,8 +11,8 @@ use temper_runtime::channel::{Receiver, Role, Sender};
 use temper_runtime::{Actor, ActorArgs, Flow};
 
 use crate::{
-    BackendKind, Config, CytonGripper, GripperBackend, GripperModel, GripperService, SimBackend,
-    SimCytonBackend,
+    BackendKind, Config, CytonGripper, DynamixelCyton, DynamixelFingers, GripperBackend,
+    GripperModel, GripperService, ServoBackend, SimBackend, SimCytonBackend,
 };
 
 /// Runs the gripper driver: serves `gripper/command` → `gripper/status` until shutdown, with
@@ -38,18 +38,31 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             let backend =
                 SimCytonBackend::connect(&actor, cfg.connect_timeout()?, cfg.reply_timeout()?)
                     .context("connecting to the simulator's gripper bus")?;
-            let mut gripper = CytonGripper::new(backend);
-            // One query at start, so the first status already carries real positions.
-            let first = GripperCommand {
-                header: Header::new(0, 0),
-                op: GripperOp::Query as u32,
-                action: 0,
-            };
-            let st = gripper.handle(&first);
-            tracing::info!(position = st.position[0], reason = ?st.reason, "cyton gripper ready");
-            serve(&actor, |cmd| gripper.handle(cmd))
+            serve_cyton(&actor, CytonGripper::new(backend))
+        }
+        (GripperModel::TwoFinger, BackendKind::Dynamixel) => {
+            let backend = DynamixelFingers::open(&cfg.dynamixel, cfg.servo_ids, &cfg.fingers)
+                .with_context(|| format!("opening the Dynamixel bus {}", cfg.dynamixel.port))?;
+            serve_two_finger(&actor, GripperService::new(cfg.fingers(), backend))
+        }
+        (GripperModel::Cyton, BackendKind::Dynamixel) => {
+            let backend = DynamixelCyton::open(&cfg.dynamixel)
+                .with_context(|| format!("opening the Dynamixel bus {}", cfg.dynamixel.port))?;
+            serve_cyton(&actor, CytonGripper::new(backend))
         }
     }
+}
+
+fn serve_cyton<B: ServoBackend>(actor: &Actor, mut gripper: CytonGripper<B>) -> anyhow::Result<()> {
+    // One query at start, so the first status already carries real positions.
+    let first = GripperCommand {
+        header: Header::new(0, 0),
+        op: GripperOp::Query as u32,
+        action: 0,
+    };
+    let st = gripper.handle(&first);
+    tracing::info!(position = st.position[0], reason = ?st.reason, "cyton gripper ready");
+    serve(actor, |cmd| gripper.handle(cmd))
 }
 
 fn serve_two_finger<B: GripperBackend>(
