@@ -79,6 +79,18 @@ fn results_are_the_same_on_one_rig_four_rigs_and_under_kill_9_of_random_actors()
     let domain = orchestrator_domain(orch.pid());
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
     let mut killed = Vec::new();
+    // Faults during trials: the injector starts once the first trial is journaled (before,
+    // the rigs are in their self-tests).
+    let start = Instant::now();
+    while !std::fs::read_to_string(out.join("journal.jsonl"))
+        .is_ok_and(|j| j.contains("\"event\":\"trial\""))
+    {
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "no trial started"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
     let start = Instant::now();
     while killed.len() < 8 && start.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(rng.random_range(150..400)));

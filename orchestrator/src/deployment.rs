@@ -1,7 +1,7 @@
-//! One experiment run: the rig processes, the learners on a first-come schedule, supervision,
-//! the journal, and the outputs.
+//! One experiment run: the journal, the control plane, one supervised stage per experiment
+//! kind ([`crate::supervisor`]), and the outputs.
 
-use std::collections::{HashSet, VecDeque};
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 use std::process::ExitStatus;
 use std::time::Duration;
@@ -10,14 +10,12 @@ use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::control::{ActorKind, Phase, Report};
 use temper_protocol::s0_record::TrialRecord;
 use temper_runtime::Domain;
-use tokio::signal::unix::{SignalKind, signal};
 use tokio::sync::mpsc;
 
 use crate::control_plane::{ControlPlane, Inbound};
-use crate::experiment::{Experiment, ExperimentKind, Restart};
+use crate::experiment::{Experiment, ExperimentKind};
 use crate::journal::{Event, JOURNAL_FILE, Journal};
-use crate::processes::{Processes, Purpose, describe_status};
-use crate::rig_pool::{Fault, RigPool, wait_dead};
+use crate::processes::Processes;
 use crate::rig_setup;
 use crate::runs::{self, Planned};
 
@@ -57,17 +55,24 @@ pub fn clean_stale_domains() -> usize {
     removed
 }
 
-struct RunState {
-    spec: Planned,
-    rig: Option<String>,
+/// One run's bookkeeping.
+pub(crate) struct RunState {
+    /// What it is.
+    pub spec: Planned,
+    /// The rig of its current (or last) lease.
+    pub rig: Option<String>,
     /// Process-table id of its current learner.
-    learner: Option<usize>,
+    pub learner: Option<usize>,
     /// Attempts aborted by a fault.
-    aborted: u32,
-    finished_report: bool,
+    pub aborted: u32,
+    /// Its learner reported the run's end.
+    pub finished_report: bool,
+    /// Its learner reported that its lease's quantum is used.
+    pub yielded: bool,
     /// When its learner exited cleanly.
-    exited_at: Option<tokio::time::Instant>,
-    done: bool,
+    pub exited_at: Option<tokio::time::Instant>,
+    /// Finished and journaled.
+    pub done: bool,
 }
 
 /// Runs `exp` with outputs in `out`; returns how it ended. With `resume`, `out` holds the
@@ -144,6 +149,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
             learner: None,
             aborted: 0,
             finished_report: false,
+            yielded: false,
             exited_at: None,
             done: finished_before.contains(s.run_id()),
         })
@@ -166,7 +172,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
             inbound: &mut inbound,
             exits: &mut exits,
         };
-        outcome = match supervise(exp, &stage, &mut runs, io).await {
+        outcome = match crate::supervisor::supervise(exp, &stage, &mut runs, io).await {
             Ok(o) => o,
             Err(e) => Outcome::Failed(format!("{e:#}")),
         };
@@ -212,45 +218,45 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
     Ok(outcome)
 }
 
-/// How long a cleanly exited learner's `Finished` report may lag behind its exit.
-const EXIT_GRACE: Duration = Duration::from_secs(5);
+/// The records journaled of each unfinished run: (what, index) with what = 0 training,
+/// 1 greedy, 2 trial. A finished run's entry is dropped, so this stays as small as the runs
+/// in flight however many have finished.
+pub(crate) type Seen = HashMap<String, HashSet<(u8, u32)>>;
 
-/// Records journaled so far: (run id, what, index) with what = 0 training, 1 greedy, 2 trial.
-pub(crate) type Seen = HashSet<(String, u8, u32)>;
-
-/// Journals an episode or trial record once; a duplicate or a record of an unknown run is
-/// reported, not written. Other reports are ignored here.
-fn journal_record(
+/// Journals an episode or trial record once and returns its run; a duplicate, a record of a
+/// finished run or of an unknown run is reported, not written. Other reports are ignored here.
+pub(crate) fn journal_record(
     runs: &[RunState],
     seen: &mut Seen,
     journal: &mut Journal,
     report: Report,
-) -> std::io::Result<()> {
+) -> std::io::Result<Option<usize>> {
     let (run_id, key) = match &report {
         Report::Episode(r) => (
             r.run_id.clone(),
             (u8::from(r.phase == Phase::Greedy), r.episode),
         ),
         Report::Trial { run_id, record } => (run_id.clone(), (2, record.trial)),
-        Report::Started { .. } | Report::Finished { .. } => return Ok(()),
+        _ => return Ok(None),
     };
-    let Some(state) = runs.iter().find(|r| r.spec.run_id() == run_id) else {
+    let Some(run) = runs.iter().position(|r| r.spec.run_id() == run_id) else {
         tracing::warn!("record of unknown run {run_id}: ignored");
-        return Ok(());
+        return Ok(None);
     };
-    if !seen.insert((run_id.clone(), key.0, key.1)) {
+    if runs[run].done || !seen.entry(run_id.clone()).or_default().insert(key) {
         tracing::warn!(
             "duplicate record {} of run {run_id}: not journaled twice",
             key.1
         );
-        return Ok(());
+        return Ok(None);
     }
-    let rig = state.rig.clone().unwrap_or_default();
+    let rig = runs[run].rig.clone().unwrap_or_default();
     match report {
-        Report::Episode(record) => journal.append(&Event::Episode { rig, record }),
-        Report::Trial { run_id, record } => journal.append(&trial_event(rig, run_id, record)),
-        Report::Started { .. } | Report::Finished { .. } => Ok(()),
+        Report::Episode(record) => journal.append(&Event::Episode { rig, record })?,
+        Report::Trial { run_id, record } => journal.append(&trial_event(rig, run_id, record))?,
+        _ => {}
     }
+    Ok(Some(run))
 }
 
 fn trial_event(rig: String, run_id: String, record: TrialRecord) -> Event {
@@ -262,24 +268,31 @@ fn trial_event(rig: String, run_id: String, record: TrialRecord) -> Event {
 }
 
 /// One kind's part of the experiment.
-struct Stage<'a> {
-    kind: ExperimentKind,
-    out: &'a Path,
+pub(crate) struct Stage<'a> {
+    /// The kind.
+    pub kind: ExperimentKind,
+    /// The output folder.
+    pub out: &'a Path,
     /// Indices into the runs, in plan order.
-    runs: Vec<usize>,
+    pub runs: Vec<usize>,
 }
 
 /// What supervision reads and writes.
-struct Io<'a> {
-    procs: &'a mut Processes,
-    seen: &'a mut Seen,
-    journal: &'a mut Journal,
-    inbound: &'a mut mpsc::UnboundedReceiver<Inbound>,
-    exits: &'a mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
+pub(crate) struct Io<'a> {
+    /// The process table.
+    pub procs: &'a mut Processes,
+    /// Records journaled.
+    pub seen: &'a mut Seen,
+    /// The journal.
+    pub journal: &'a mut Journal,
+    /// Reports and heartbeats.
+    pub inbound: &'a mut mpsc::UnboundedReceiver<Inbound>,
+    /// Process exits.
+    pub exits: &'a mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
 }
 
 /// The rig actors of `kind` for `rig`.
-fn rig_actors(
+pub(crate) fn rig_actors(
     exp: &Experiment,
     kind: ExperimentKind,
     rig: &crate::experiment::RigSpec,
@@ -296,7 +309,7 @@ fn rig_actors(
 }
 
 /// The learner configuration of `spec`.
-fn learner_config(exp: &Experiment, spec: &Planned) -> anyhow::Result<String> {
+pub(crate) fn learner_config(exp: &Experiment, spec: &Planned) -> anyhow::Result<String> {
     match spec {
         Planned::Coin(s) => rig_setup::learner_config(
             s,
@@ -307,282 +320,6 @@ fn learner_config(exp: &Experiment, spec: &Planned) -> anyhow::Result<String> {
         Planned::Graspability(s) => {
             rig_setup::s0_learner_config(s, &exp.graspability_settings(), &exp.timeouts)
         }
-    }
-}
-
-async fn supervise(
-    exp: &Experiment,
-    stage: &Stage<'_>,
-    runs: &mut [RunState],
-    io: Io<'_>,
-) -> anyhow::Result<Outcome> {
-    let Io {
-        procs,
-        seen,
-        journal,
-        inbound,
-        exits,
-    } = io;
-    let mut sigint = signal(SignalKind::interrupt())?;
-    let mut sigterm = signal(SignalKind::terminate())?;
-    if stage.runs.is_empty() {
-        return Ok(Outcome::Complete);
-    }
-    let mut pool = RigPool::default();
-    for rig in &exp.rigs {
-        let ids = spawn_rig(exp, stage, rig, &rig.id, procs)?;
-        pool.add(&rig.id, ids);
-    }
-    let mut queue: VecDeque<usize> = stage.runs.iter().copied().collect();
-    let total = stage.runs.len();
-    let mut finished = 0usize;
-    let activity = Duration::from_secs_f64(exp.timeouts.activity_s);
-    let mut activity_check = tokio::time::interval(Duration::from_secs(1));
-    loop {
-        // First-come scheduling: the next queued run takes the next free rig.
-        while let (Some(&run), true) = (queue.front(), pool.has_free()) {
-            let Some(rig) = pool.take() else { break };
-            queue.pop_front();
-            let spec = &runs[run].spec;
-            let config = learner_config(exp, spec)?;
-            let id = procs
-                .spawn(
-                    ActorKind::Learner,
-                    &pool.instance(&rig),
-                    &config,
-                    Purpose::Learner {
-                        run,
-                        rig: rig.clone(),
-                    },
-                )?
-                .id;
-            runs[run].learner = Some(id);
-            journal.append(&Event::RunStarted {
-                run_id: spec.run_id().to_string(),
-                setting: spec.setting(),
-                seed_index: spec.seed_index(),
-                rig: rig.clone(),
-            })?;
-            runs[run].rig = Some(rig);
-        }
-        if finished == total {
-            return Ok(Outcome::Complete);
-        }
-        // A learner that exited cleanly must have reported its end within the grace time.
-        let waiting_end = runs
-            .iter()
-            .filter(|r| !r.finished_report)
-            .filter_map(|r| r.exited_at)
-            .min();
-        let grace_deadline = waiting_end.map(|t| t + EXIT_GRACE);
-        tokio::select! {
-            // Signals first: on Ctrl-C the children see SIGINT too, and their exits must not be
-            // mistaken for failures.
-            biased;
-            _ = sigint.recv() => return Ok(Outcome::Interrupted),
-            _ = sigterm.recv() => return Ok(Outcome::Interrupted),
-            Some((id, status)) = exits.recv() => {
-                let p = procs.exited(id, status).clone();
-                let never = exp.supervision.restart == Restart::Never;
-                let failed = |journal: &mut Journal| -> anyhow::Result<String> {
-                    journal.append(&Event::ActorFailed {
-                        kind: p.kind.name().into(),
-                        rig: p.scope().into(),
-                        pid: p.pid,
-                        status: describe_status(&status),
-                    })?;
-                    Ok(format!("{} exited with {}", p.describe(), describe_status(&status)))
-                };
-                match &p.purpose {
-                    Purpose::Learner { run, .. } if runs[*run].learner != Some(id) => {}
-                    Purpose::Learner { run, .. } if status.success() => {
-                        runs[*run].exited_at = Some(tokio::time::Instant::now());
-                    }
-                    Purpose::Learner { run, rig } => {
-                        let why = failed(journal)?;
-                        if never {
-                            return Ok(Outcome::Failed(why));
-                        }
-                        if let Some(o) = abort(exp, runs, *run, &why, journal, &mut queue)? {
-                            return Ok(o);
-                        }
-                        pool.release(rig);
-                    }
-                    Purpose::Rig(rig) => {
-                        if pool.rig_of(id).is_none() {
-                            continue; // an actor of an earlier start, killed with its rig
-                        }
-                        let why = failed(journal)?;
-                        if never {
-                            return Ok(Outcome::Failed(why));
-                        }
-                        // The run on this rig is aborted: its learner goes too.
-                        if let Some(run) = (0..runs.len()).find(|&i| {
-                            runs[i].rig.as_deref() == Some(rig.as_str())
-                                && !runs[i].done
-                                && !runs[i].finished_report
-                                && runs[i].learner.is_some()
-                        }) {
-                            if let Some(l) = runs[run].learner {
-                                procs.signal(l, libc::SIGKILL);
-                            }
-                            if let Some(o) = abort(exp, runs, run, &why, journal, &mut queue)? {
-                                return Ok(o);
-                            }
-                        }
-                        let old: Vec<u32> = procs
-                            .running()
-                            .filter(|q| matches!(&q.purpose, Purpose::Rig(r) if r == rig))
-                            .map(|q| q.pid)
-                            .collect();
-                        match pool.fault(rig, procs, exp.supervision.max_restarts) {
-                            Fault::Quarantined => {
-                                journal.append(&Event::RigQuarantined {
-                                    rig: rig.clone(),
-                                    reason: why.clone(),
-                                })?;
-                                eprintln!("temper: {rig} quarantined: {why}");
-                                if pool.usable() == 0 {
-                                    return Ok(Outcome::Failed(format!(
-                                        "every rig is quarantined; the last: {why}"
-                                    )));
-                                }
-                            }
-                            Fault::Restart(n) => {
-                                wait_dead(&old, Duration::from_secs(5)).await;
-                                let backoff = exp.supervision.backoff_s * f64::from(1u32 << (n - 1).min(6));
-                                tokio::time::sleep(Duration::from_secs_f64(backoff)).await;
-                                let spec = exp.rigs.iter().find(|r| &r.id == rig).expect("a rig of the experiment");
-                                let ids = spawn_rig(exp, stage, spec, &pool.instance(rig), procs)?;
-                                pool.add(rig, ids);
-                                journal.append(&Event::RigRestarted {
-                                    rig: rig.clone(),
-                                    restarts: n,
-                                    reason: why.clone(),
-                                })?;
-                                tracing::warn!("{rig} restarted ({n}): {why}");
-                            }
-                        }
-                    }
-                }
-            }
-            Some(msg) = inbound.recv() => match msg {
-                Inbound::Report(r @ (Report::Episode(_) | Report::Trial { .. })) => journal_record(runs, seen, journal, r)?,
-                Inbound::Report(Report::Started { run_id, pid }) => tracing::debug!("run {run_id} started (pid {pid})"),
-                Inbound::Report(Report::Finished { run_id, episodes }) => {
-                    if let Some(i) = runs.iter().position(|r| r.spec.run_id() == run_id) {
-                        runs[i].finished_report = true;
-                        journal.append(&Event::RunFinished { run_id: run_id.clone(), episodes })?;
-                        journal.sync()?;
-                        // Journaled and synced: release the learner (it waits for this, so its
-                        // reports cannot be lost to an early exit).
-                        procs.signal_learner(i, libc::SIGTERM);
-                    }
-                }
-                Inbound::Heartbeat(hb) => procs.heartbeat(hb.pid),
-                Inbound::Malformed(why) => tracing::warn!("malformed control message: {why}"),
-            },
-            _ = activity_check.tick() => {
-                if let Some(p) = procs.silent_for(activity) {
-                    let why = format!("{} sent no heartbeat for {activity:?}: it hangs", p.describe());
-                    if exp.supervision.restart == Restart::Never {
-                        journal.append(&Event::ActorFailed {
-                            kind: p.kind.name().into(),
-                            rig: p.scope().into(),
-                            pid: p.pid,
-                            status: "no heartbeat".into(),
-                        })?;
-                        return Ok(Outcome::Failed(why));
-                    }
-                    // A hung process is a fault like a dead one: killed, its exit then aborts
-                    // the run and restarts the rig as for any other death.
-                    eprintln!("temper: {why}: killing it");
-                    procs.signal(p.id, libc::SIGKILL);
-                    procs.heard(p.id);
-                }
-            }
-            _ = sleep_until(grace_deadline) => {
-                if let Some(r) = runs.iter().filter(|r| !r.finished_report && r.exited_at.is_some()).min_by_key(|r| r.exited_at) {
-                    return Ok(Outcome::Failed(format!("the learner of run {} exited without reporting its end", r.spec.run_id())));
-                }
-            }
-        }
-        // A run is done when its learner both reported its end and exited cleanly.
-        for r in runs
-            .iter_mut()
-            .filter(|r| !r.done && r.finished_report && r.exited_at.is_some())
-        {
-            r.done = true;
-            finished += 1;
-            let rig = r.rig.clone().unwrap_or_default();
-            println!(
-                "[{finished}/{total}] run {} ({}, seed {}) finished on {rig}",
-                r.spec.run_id(),
-                r.spec.setting(),
-                r.spec.seed_index()
-            );
-            pool.release(&rig);
-        }
-    }
-}
-
-/// Starts the actors of `rig` for the stage's kind, serving as `instance` (see
-/// [`RigPool::instance`]); returns their process-table ids.
-fn spawn_rig(
-    exp: &Experiment,
-    stage: &Stage<'_>,
-    rig: &crate::experiment::RigSpec,
-    instance: &str,
-    procs: &mut Processes,
-) -> anyhow::Result<Vec<usize>> {
-    let mut ids = Vec::new();
-    for (kind, config) in rig_actors(exp, stage.kind, rig, stage.out)? {
-        ids.push(
-            procs
-                .spawn(kind, instance, &config, Purpose::Rig(rig.id.clone()))?
-                .id,
-        );
-    }
-    Ok(ids)
-}
-
-/// Aborts the current attempt of run `run` (journaled with `why`) and queues it first to run
-/// again from its seed; fails the experiment once the run has used its attempts.
-fn abort(
-    exp: &Experiment,
-    runs: &mut [RunState],
-    run: usize,
-    why: &str,
-    journal: &mut Journal,
-    queue: &mut VecDeque<usize>,
-) -> anyhow::Result<Option<Outcome>> {
-    let r = &mut runs[run];
-    r.aborted += 1;
-    journal.append(&Event::RunAborted {
-        run_id: r.spec.run_id().to_string(),
-        rig: r.rig.clone().unwrap_or_default(),
-        reason: why.to_string(),
-        attempt: r.aborted,
-    })?;
-    journal.sync()?;
-    if r.aborted >= exp.supervision.max_attempts {
-        return Ok(Some(Outcome::Failed(format!(
-            "run {} was aborted {} times; the last: {why}",
-            r.spec.run_id(),
-            r.aborted
-        ))));
-    }
-    r.rig = None;
-    r.learner = None;
-    r.exited_at = None;
-    queue.push_front(run);
-    Ok(None)
-}
-
-async fn sleep_until(deadline: Option<tokio::time::Instant>) {
-    match deadline {
-        Some(t) => tokio::time::sleep_until(t).await,
-        None => std::future::pending().await,
     }
 }
 

@@ -1,9 +1,11 @@
 //! The experiment file: typed, validated once at load, every wrong field a clear error.
 
+use std::collections::BTreeMap;
 use std::net::SocketAddr;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
+use temper_protocol::control::ActorKind;
 pub use temper_simulator::SmartCameraMode;
 
 pub use crate::graspability::GraspabilitySettings;
@@ -48,17 +50,38 @@ pub struct Experiment {
     /// What happens when an actor process dies.
     #[serde(default)]
     pub supervision: Supervision,
+    /// How rigs are leased to learners.
+    #[serde(default)]
+    pub leases: LeaseSettings,
 }
 
-/// Whether a rig whose actor died is restarted.
+/// How rigs are leased to learners (DESIGN "Rigs, leases and scheduling").
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
+#[serde(deny_unknown_fields, default)]
+pub struct LeaseSettings {
+    /// Trials (S0) or episodes (S1) per lease; then the learner leaves the rig, its state in
+    /// its checkpoint, and waits for its next turn. 0: a lease lasts the rest of the run.
+    pub quantum_trials: u32,
+    /// Seconds per lease (checked between trials); 0: no limit.
+    pub quantum_s: f64,
+    /// A lease still held this long after its grant is revoked and its trial in flight
+    /// aborted; 0: no deadline.
+    pub deadline_s: f64,
+}
+
+/// Whether a rig whose actor ended is restarted.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
 #[serde(rename_all = "kebab-case")]
 pub enum Restart {
     /// A dying actor fails the experiment with its exit status.
     Never,
-    /// The rig's actors are restarted (with backoff) and its run is aborted and run again.
+    /// A failing actor (non-zero exit, a signal, a hang) is a fault: the rig's actors are
+    /// restarted (with backoff) and its run's attempt is aborted and run again; a rig actor
+    /// that exits cleanly on its own takes its rig out of the experiment.
     #[default]
     OnFailure,
+    /// As `on-failure`, and a rig actor that exits cleanly is restarted too.
+    Always,
 }
 
 /// The restart policy of rigs and runs.
@@ -73,6 +96,12 @@ pub struct Supervision {
     pub max_attempts: u32,
     /// The first restart waits this long, each next one twice as long, s.
     pub backoff_s: f64,
+    /// Restarts count towards `max_restarts` for this long, s.
+    pub restart_window_s: f64,
+    /// A process that has not sent its first heartbeat this long after its start is a fault, s.
+    pub startup_s: f64,
+    /// The restart policy of particular actor kinds (`camera = "always"`), over `restart`.
+    pub actors: BTreeMap<String, Restart>,
 }
 
 impl Default for Supervision {
@@ -82,7 +111,20 @@ impl Default for Supervision {
             max_restarts: 10,
             max_attempts: 5,
             backoff_s: 0.1,
+            restart_window_s: 300.0,
+            startup_s: 30.0,
+            actors: BTreeMap::new(),
         }
+    }
+}
+
+impl Supervision {
+    /// The restart policy of actor `kind`.
+    pub fn policy(&self, kind: ActorKind) -> Restart {
+        self.actors
+            .get(kind.name())
+            .copied()
+            .unwrap_or(self.restart)
     }
 }
 
@@ -179,6 +221,18 @@ pub struct RigSpec {
     /// Sleep for the simulated durations (the timing model) instead of running at full speed.
     #[serde(default)]
     pub realtime: bool,
+    /// A fault to rehearse on this sim rig: `"lens-cap"` (its depth camera sees nothing, so
+    /// its self-test fails and it is quarantined).
+    #[serde(default)]
+    pub fault: Option<RigFault>,
+}
+
+/// Faults a sim rig can rehearse.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum RigFault {
+    /// The depth camera's frames have no returns, as with its lens cap on.
+    LensCap,
 }
 
 fn default_cycle_s() -> f64 {
@@ -418,6 +472,33 @@ impl Experiment {
                 "[supervision] `backoff_s` = {} must be within 0–60 s",
                 sup.backoff_s
             ));
+        }
+        for (name, v) in [
+            ("restart_window_s", sup.restart_window_s),
+            ("startup_s", sup.startup_s),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "[supervision] `{name}` = {v} must be a positive number of seconds"
+                ));
+            }
+        }
+        for name in sup.actors.keys() {
+            if ActorKind::from_name(name).is_none() {
+                let names: Vec<&str> = ActorKind::STARTABLE.iter().map(|k| k.name()).collect();
+                return Err(format!(
+                    "[supervision.actors] `{name}` is not an actor kind; one of: {}",
+                    names.join(", ")
+                ));
+            }
+        }
+        let l = &self.leases;
+        for (name, v) in [("quantum_s", l.quantum_s), ("deadline_s", l.deadline_s)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err(format!(
+                    "[leases] `{name}` = {v} must be a number of seconds ≥ 0 (0: none)"
+                ));
+            }
         }
         let t = &self.timeouts;
         for (name, v) in [

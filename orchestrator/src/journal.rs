@@ -81,7 +81,7 @@ pub enum Event {
         /// Exit status as text.
         status: String,
     },
-    /// A run's attempt was aborted by a fault; it runs again from its seed.
+    /// A run's attempt was aborted by a fault; it goes on from its checkpoint (or its seed).
     RunAborted {
         /// Run id.
         run_id: String,
@@ -100,6 +100,56 @@ pub enum Event {
         restarts: u32,
         /// Which actor died, and how.
         reason: String,
+    },
+    /// A rig was leased to a run's learner.
+    LeaseGranted {
+        /// The lease's number.
+        lease: u64,
+        /// Run id.
+        run_id: String,
+        /// The rig.
+        rig: String,
+        /// The object the rig presents for it.
+        object: String,
+        /// The object a sim rig had before this lease swapped it.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        swapped_from: Option<String>,
+    },
+    /// A lease ended: its quantum was used (`quantum`) or its run finished (`finished`).
+    LeaseEnded {
+        /// The lease's number.
+        lease: u64,
+        /// Run id.
+        run_id: String,
+        /// The rig.
+        rig: String,
+        /// Trials or episodes served under it.
+        served: u32,
+        /// `quantum` or `finished`.
+        how: String,
+    },
+    /// A lease was taken back: its learner died, went silent or overran the deadline, or its
+    /// rig failed.
+    LeaseRevoked {
+        /// The lease's number.
+        lease: u64,
+        /// Run id.
+        run_id: String,
+        /// The rig.
+        rig: String,
+        /// Trials or episodes served under it.
+        served: u32,
+        /// Why.
+        reason: String,
+    },
+    /// A rig's self-test ended.
+    SelfTest {
+        /// The rig.
+        rig: String,
+        /// Whether it passed.
+        passed: bool,
+        /// What was checked, or what failed.
+        detail: String,
     },
     /// A rig failed too often and takes no more runs.
     RigQuarantined {

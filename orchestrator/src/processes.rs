@@ -1,5 +1,6 @@
 //! Starting actor processes (`temper actor <kind> …` of this very binary) and stopping them.
 
+use std::collections::BTreeMap;
 use std::process::{ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
@@ -18,6 +19,8 @@ pub enum Purpose {
         /// The rig it drives.
         rig: String,
     },
+    /// The self-test of a rig.
+    SelfTest(String),
 }
 
 /// A started process.
@@ -31,17 +34,17 @@ pub struct Proc {
     pub purpose: Purpose,
     /// OS pid.
     pub pid: u32,
-    /// Set once the process has exited.
-    pub exited: Option<ExitStatus>,
     /// When it was started or last sent a heartbeat.
     pub last_heard: Instant,
+    /// Whether it has sent a heartbeat yet (it is still starting until then).
+    pub started: bool,
 }
 
 impl Proc {
     /// Its rig, or for a learner the rig it drives.
     pub fn scope(&self) -> &str {
         match &self.purpose {
-            Purpose::Rig(rig) | Purpose::Learner { rig, .. } => rig,
+            Purpose::Rig(rig) | Purpose::Learner { rig, .. } | Purpose::SelfTest(rig) => rig,
         }
     }
 
@@ -52,14 +55,17 @@ impl Proc {
             Purpose::Learner { run, rig } => {
                 format!("learner of run #{run} on {rig} (pid {})", self.pid)
             }
+            Purpose::SelfTest(rig) => format!("self-test of {rig} (pid {})", self.pid),
         }
     }
 }
 
-/// The process table: spawns children and reports their exits on a channel.
+/// The process table: spawns children and reports their exits on a channel. An exited
+/// process leaves the table, so it holds only the living, however long the experiment.
 pub struct Processes {
     domain: String,
-    procs: Vec<Proc>,
+    procs: BTreeMap<usize, Proc>,
+    next_id: usize,
     exits: UnboundedSender<(usize, ExitStatus)>,
 }
 
@@ -68,7 +74,8 @@ impl Processes {
     pub fn new(domain: &str, exits: UnboundedSender<(usize, ExitStatus)>) -> Self {
         Self {
             domain: domain.to_string(),
-            procs: Vec::new(),
+            procs: BTreeMap::new(),
+            next_id: 0,
             exits,
         }
     }
@@ -104,7 +111,8 @@ impl Processes {
         let pid = child
             .id()
             .ok_or_else(|| anyhow::anyhow!("{kind} for {rig} exited at once"))?;
-        let id = self.procs.len();
+        let id = self.next_id;
+        self.next_id += 1;
         let tx = self.exits.clone();
         tokio::spawn(async move {
             if let Ok(status) = child.wait().await {
@@ -112,44 +120,48 @@ impl Processes {
             }
         });
         tracing::debug!("started {kind} for {rig}: pid {pid}");
-        self.procs.push(Proc {
+        let p = self.procs.entry(id).or_insert(Proc {
             id,
             kind,
             purpose,
             pid,
-            exited: None,
             last_heard: Instant::now(),
+            started: false,
         });
-        Ok(&self.procs[id])
+        Ok(p)
     }
 
-    /// Records an exit; returns the process.
-    pub fn exited(&mut self, id: usize, status: ExitStatus) -> &Proc {
-        self.procs[id].exited = Some(status);
-        &self.procs[id]
+    /// Records an exit: the process leaves the table; returns it (None if it was not in it).
+    pub fn exited(&mut self, id: usize, status: ExitStatus) -> Option<Proc> {
+        tracing::debug!("process {id} exited: {}", describe_status(&status));
+        self.procs.remove(&id)
     }
 
     /// Processes still running.
     pub fn running(&self) -> impl Iterator<Item = &Proc> {
-        self.procs.iter().filter(|p| p.exited.is_none())
+        self.procs.values()
     }
 
     /// Notes a heartbeat of process `pid`.
     pub fn heartbeat(&mut self, pid: u32) {
-        if let Some(p) = self
-            .procs
-            .iter_mut()
-            .find(|p| p.pid == pid && p.exited.is_none())
-        {
+        if let Some(p) = self.procs.values_mut().find(|p| p.pid == pid) {
             p.last_heard = Instant::now();
+            p.started = true;
         }
+    }
+
+    /// A process that has not sent its first heartbeat within `limit` of its start.
+    pub fn late_to_start(&self, limit: Duration) -> Option<&Proc> {
+        self.running()
+            .find(|p| !p.started && p.last_heard.elapsed() > limit)
     }
 
     /// Counts process `id` as heard of now (so a process being killed is not found silent
     /// again before its exit arrives).
     pub fn heard(&mut self, id: usize) {
-        if let Some(p) = self.procs.get_mut(id) {
+        if let Some(p) = self.procs.get_mut(&id) {
             p.last_heard = Instant::now();
+            p.started = true;
         }
     }
 
@@ -171,7 +183,7 @@ impl Processes {
 
     /// Sends `signal` to process `id` if it is still running.
     pub fn signal(&self, id: usize, signal: i32) {
-        if let Some(p) = self.procs.get(id).filter(|p| p.exited.is_none()) {
+        if let Some(p) = self.procs.get(&id) {
             // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
             unsafe { libc::kill(p.pid as i32, signal) };
         }
@@ -179,7 +191,7 @@ impl Processes {
 
     /// The pid of process `id`.
     pub fn pid(&self, id: usize) -> Option<u32> {
-        self.procs.get(id).map(|p| p.pid)
+        self.procs.get(&id).map(|p| p.pid)
     }
 
     /// Sends `signal` to every running process.

@@ -81,6 +81,7 @@ pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
         }
         out.tables.push('\n');
     }
+    md.push_str(&crate::lease_report::section(exp, &events));
     md.push_str(&faults_md(&events));
     std::fs::write(dir.join("report.md"), md)?;
     Ok(out)
@@ -122,7 +123,8 @@ fn faults_md(events: &[journal::Event]) -> String {
         let _ = writeln!(
             md,
             "{} aborted attempt(s), {} rig restart(s), {} quarantine(s), {} resume(s). Every \
-             aborted run went again from its seed; its records are the same.\n",
+             aborted attempt went on from its run's checkpoint (the trial in flight rerun with its own seed); \
+             its records are the same.\n",
             count(" aborted (attempt"),
             count(" restarted ("),
             count("**quarantined**"),

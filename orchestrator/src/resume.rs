@@ -46,17 +46,16 @@ pub fn earlier(exp: &Experiment, out: &Path) -> anyhow::Result<Earlier> {
                 e.finished.insert(run_id);
             }
             Event::Trial { run_id, record, .. } => {
-                e.seen.insert((run_id, 2, record.trial));
+                e.seen.entry(run_id).or_default().insert((2, record.trial));
             }
             Event::Episode { record, .. } => {
-                e.seen.insert((
-                    record.run_id,
-                    u8::from(record.phase == Phase::Greedy),
-                    record.episode,
-                ));
+                let key = (u8::from(record.phase == Phase::Greedy), record.episode);
+                e.seen.entry(record.run_id).or_default().insert(key);
             }
             _ => {}
         }
     }
+    // Finished runs take no more records: only the unfinished ones' are kept.
+    e.seen.retain(|run, _| !e.finished.contains(run));
     Ok(e)
 }

@@ -7,7 +7,9 @@ use serde_json::json;
 use temper_protocol::control::ActorKind;
 use temper_protocol::s0_world::ObjectKind;
 
-use crate::experiment::{CoinSettings, GraspabilitySettings, RigSpec, SmartCameraMode, Timeouts};
+use crate::experiment::{
+    CoinSettings, GraspabilitySettings, RigFault, RigSpec, SmartCameraMode, Timeouts,
+};
 use crate::graspability::PairSourceSetting;
 use crate::runs::{RunSpec, S0RunSpec};
 
@@ -77,7 +79,12 @@ pub fn s0_rig_actor_configs(
         ),
         (
             ActorKind::Camera,
-            json!({ "depth": with(json!({ "width": width, "height": height })) }).to_string(),
+            json!({ "depth": with(json!({
+                "width": width,
+                "height": height,
+                "lens_cap": rig.fault == Some(RigFault::LensCap),
+            })) })
+            .to_string(),
         ),
         (
             ActorKind::Perception,
@@ -213,6 +220,7 @@ pub fn learner_config(
         connect_timeout_s: t.connect_s,
         reply_timeout_s: t.reply_s.max(camera_wait_s + 1.0),
         spin_us: c.spin_us,
+        lease: Default::default(),
     };
     let mut v = serde_json::to_value(&cfg)?;
     if let Some(o) = v.as_object_mut() {

@@ -26,8 +26,38 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     let (mut aborted, mut restarts) = (0usize, 0usize);
     let mut quarantined: Vec<String> = Vec::new();
     let mut ended: Option<String> = None;
+    // Each rig's state as the journal last showed it, and the run holding each rig.
+    let mut state: BTreeMap<String, String> = BTreeMap::new();
+    let mut holder: BTreeMap<String, String> = BTreeMap::new();
+    let (mut granted, mut revoked, mut tests_failed) = (0usize, 0usize, 0usize);
     for ev in events {
         match ev {
+            Event::LeaseGranted { run_id, rig, .. } => {
+                granted += 1;
+                holder.insert(rig.clone(), run_id.clone());
+                state.insert(rig.clone(), format!("leased to {run_id}"));
+            }
+            Event::LeaseEnded { rig, .. } => {
+                holder.remove(rig);
+                state.insert(rig.clone(), "idle".into());
+            }
+            Event::LeaseRevoked { rig, .. } => {
+                revoked += 1;
+                holder.remove(rig);
+                state.insert(rig.clone(), "self-test".into());
+            }
+            Event::SelfTest { rig, passed, .. } => {
+                tests_failed += usize::from(!passed);
+                state.insert(
+                    rig.clone(),
+                    if *passed {
+                        "idle"
+                    } else {
+                        "failed its self-test"
+                    }
+                    .into(),
+                );
+            }
             Event::RunStarted { run_id, rig, .. } => {
                 started.insert(run_id.clone(), rig.clone());
                 rigs.entry(rig.clone()).or_default().0 += 1;
@@ -43,8 +73,14 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
             Event::Episode { .. } => episodes += 1,
             Event::ActorFailed { .. } => failures += 1,
             Event::RunAborted { .. } => aborted += 1,
-            Event::RigRestarted { .. } => restarts += 1,
-            Event::RigQuarantined { rig, .. } => quarantined.push(rig.clone()),
+            Event::RigRestarted { rig, .. } => {
+                restarts += 1;
+                state.insert(rig.clone(), "self-test".into());
+            }
+            Event::RigQuarantined { rig, .. } => {
+                quarantined.push(rig.clone());
+                state.insert(rig.clone(), "quarantined".into());
+            }
             Event::ExperimentResumed { .. } => {
                 resumes += 1;
                 ended = None;
@@ -57,10 +93,15 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
         .iter()
         .filter(|p| finished.contains(p.run_id()))
         .count();
+    let holding: HashSet<&String> = holder.values().collect();
     let in_flight: Vec<&runs::Planned> = plan
         .iter()
         .filter(|p| started.contains_key(p.run_id()) && !finished.contains(p.run_id()))
         .collect();
+    let leased = in_flight
+        .iter()
+        .filter(|p| holding.contains(&p.run_id().to_string()))
+        .count();
     let queued = plan.len() - done - in_flight.len();
     let mut out = String::new();
     let _ = writeln!(
@@ -74,8 +115,9 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     );
     let _ = writeln!(
         out,
-        "runs: {done} done, {} in flight, {queued} queued, of {}",
+        "runs: {done} done, {} in flight ({leased} on a rig, {} between leases), {queued} queued, of {}",
         in_flight.len(),
+        in_flight.len() - leased,
         plan.len()
     );
     for p in &in_flight {
@@ -90,8 +132,13 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     }
     let _ = writeln!(out, "records: {trials} S0 trials, {episodes} S1 episodes");
     for (rig, (s, f)) in &rigs {
-        let _ = writeln!(out, "rig {rig}: {s} run(s) started, {f} finished");
+        let now = state.get(rig).map_or("", String::as_str);
+        let _ = writeln!(out, "rig {rig}: {now}; {s} lease(s), {f} run(s) finished");
     }
+    let _ = writeln!(
+        out,
+        "leases: {granted} granted, {revoked} revoked; self-tests failed: {tests_failed}"
+    );
     let _ = writeln!(
         out,
         "actor failures: {failures}; aborted attempts: {aborted}; rig restarts: {restarts}; resumes: {resumes}"
@@ -136,7 +183,9 @@ mod tests {
         ];
         let text = describe(&exp, &events);
         assert!(
-            text.contains("runs: 1 done, 1 in flight, 1 queued, of 3"),
+            text.contains(
+                "runs: 1 done, 1 in flight (0 on a rig, 1 between leases), 1 queued, of 3"
+            ),
             "{text}"
         );
         assert!(
@@ -144,7 +193,7 @@ mod tests {
             "{text}"
         );
         assert!(
-            text.contains("rig rig0: 2 run(s) started, 1 finished"),
+            text.contains("rig rig0: ; 2 lease(s), 1 run(s) finished"),
             "{text}"
         );
         assert!(

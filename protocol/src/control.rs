@@ -154,6 +154,23 @@ pub enum Report {
         /// Records sent.
         episodes: u32,
     },
+    /// The lease's quantum is used up before the run finished: the learner's state is in its
+    /// checkpoint after `records` records, and it leaves the rig for the next lease.
+    Yielded {
+        /// Run id.
+        run_id: String,
+        /// Records of the run so far (this lease's and the earlier ones').
+        records: u32,
+    },
+    /// A rig's self-test ended: `passed`, or the first check that failed in `detail`.
+    SelfTest {
+        /// The rig instance tested.
+        rig: String,
+        /// Whether every check passed.
+        passed: bool,
+        /// The checks run, or the failing one and why.
+        detail: String,
+    },
 }
 
 /// `deployment/control/heartbeat`: lossy by nature, newest wins.

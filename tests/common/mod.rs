@@ -179,7 +179,8 @@ pub fn journal(dir: &Path) -> Vec<serde_json::Value> {
 }
 
 /// Starts `temper run EXP --out OUT` (stdout discarded, stderr as given) and waits until a
-/// process of `kind` runs in its domain. Returns the orchestrator, its domain and that pid.
+/// process of `kind` (for `learner`: a run's, not a self-test) runs in its domain. Returns the
+/// orchestrator, its domain and that pid.
 pub fn start_run_until(exp: &Path, out: &Path, kind: &str, stderr: Stdio) -> (Guard, String, u32) {
     let mut cmd = temper();
     cmd.arg("run")
@@ -196,10 +197,10 @@ pub fn start_run_until(exp: &Path, out: &Path, kind: &str, stderr: Stdio) -> (Gu
             start.elapsed() < Duration::from_secs(60),
             "no {kind} started"
         );
-        if let Some((pid, _)) = processes_with_arg(&domain)
-            .into_iter()
-            .find(|(_, a)| a.iter().any(|x| x == kind))
-        {
+        // A rig's self-test runs as a learner process too; a "learner" here is a run's.
+        if let Some((pid, _)) = processes_with_arg(&domain).into_iter().find(|(_, a)| {
+            a.iter().any(|x| x == kind) && !a.iter().any(|x| x.contains("\"kind\":\"self-test\""))
+        }) {
             return (orch, domain, pid);
         }
         std::thread::sleep(Duration::from_millis(10));

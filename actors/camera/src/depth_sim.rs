@@ -36,6 +36,9 @@ pub struct DepthConfig {
     pub connect_timeout_s: f64,
     /// How long to wait for the world state, s.
     pub reply_timeout_s: f64,
+    /// Rehearse a capped lens: every frame has no returns (NaN everywhere), as a real depth
+    /// camera with its cap on gives; the rig's self-test must then fail.
+    pub lens_cap: bool,
 }
 
 impl Default for DepthConfig {
@@ -46,6 +49,7 @@ impl Default for DepthConfig {
             render: RenderConfig::default(),
             connect_timeout_s: 20.0,
             reply_timeout_s: 10.0,
+            lens_cap: false,
         }
     }
 }
@@ -73,6 +77,7 @@ pub struct SimDepth {
     world_tx: Sender<WorldRequestTopic>,
     world_rx: Receiver<WorldStateTopic>,
     reply_timeout: Duration,
+    lens_cap: bool,
 }
 
 impl SimDepth {
@@ -108,6 +113,7 @@ impl SimDepth {
             world_tx,
             world_rx,
             reply_timeout: Duration::from_secs_f64(cfg.reply_timeout_s),
+            lens_cap: cfg.lens_cap,
         })
     }
 
@@ -150,6 +156,9 @@ impl SimDepth {
             &self.render,
             noise_seed,
         );
+        if self.lens_cap {
+            self.frame.points.fill([f32::NAN; 3]);
+        }
         let i = self.camera.intrinsics;
         let header = FrameHeader {
             header: h.reply(),

@@ -9,11 +9,13 @@ use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ActorArgs};
 
 use crate::config::CoinLearnerConfig;
-use crate::episode::CoinLearner;
+use crate::episode::{CoinLearner, CoinState};
 use crate::learner_config::LearnerConfig;
 use crate::process_rig::{ProcessRig, Timing};
 pub use crate::reporting::RELEASE_TIMEOUT;
-use crate::reporting::{interrupted_or, report, wait_for_release};
+use crate::reporting::{
+    checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+};
 use crate::rig::RigError;
 
 /// An episode that could not finish because of the rig; the message says which and why.
@@ -46,15 +48,25 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     match LearnerConfig::parse(args.config.as_deref())? {
         LearnerConfig::Coin(config) => run_coin(args, config),
         LearnerConfig::Graspability(config) => crate::s0_actor::run(args, config),
+        LearnerConfig::SelfTest(config) => crate::self_test::run(args, config),
     }
 }
 
 /// Runs one S1 coin learning run against rig `args.rig`: `episodes` training episodes, then
 /// `greedy_episodes` greedy ones, one [`Report::Episode`] each, between `Started` and
-/// `Finished`. Exits with an error on a rig fault, a lost orchestrator, or shutdown
-/// ("interrupted").
+/// `Finished`. With a checkpoint it goes on from there; when the lease is used up first it
+/// reports `Yielded` instead of `Finished`. Exits with an error on a rig fault, a lost
+/// orchestrator, or shutdown ("interrupted").
 fn run_coin(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result<()> {
-    let mut learner = CoinLearner::new(config.clone())?;
+    let total = config.episodes + config.greedy_episodes;
+    let (mut learner, mut sent) = match restore::<CoinState>(&config.lease, &config.run_id)? {
+        Some((records, _)) if records > total => bail!(
+            "the checkpoint of run `{}` holds {records} episodes, more than its {total}",
+            config.run_id
+        ),
+        Some((records, state)) => (CoinLearner::restore(config.clone(), state)?, records),
+        None => (CoinLearner::new(config.clone())?, 0),
+    };
     let actor = Actor::start(ActorKind::Learner, args)?;
     let timing = Timing {
         connect: config.connect_timeout(),
@@ -66,7 +78,7 @@ fn run_coin(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result<()> {
     let mut rig = ProcessRig::connect(&actor, timing).map_err(interrupted_or)?;
     let reports = ControlSender::<ReportTopic>::open(&actor, Role::Connect(timing.connect))
         .map_err(interrupted_or)?;
-    tracing::info!(run = %config.run_id, rig = actor.rig(), "coin learner connected");
+    tracing::info!(run = %config.run_id, rig = actor.rig(), from = sent, "coin learner connected");
 
     report(
         &reports,
@@ -77,41 +89,50 @@ fn run_coin(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result<()> {
     )
     .context("sending Started")?;
 
-    let schedule = [
-        (Phase::Train, config.episodes),
-        (Phase::Greedy, config.greedy_episodes),
-    ];
-    let mut sent = 0u32;
-    for (phase, count) in schedule {
-        for index in 0..count {
-            if actor.shutdown_requested() {
-                bail!("interrupted");
-            }
-            let seed = config.episode_seed(phase, index);
-            let _span = tracing::info_span!("episode", trace = seed, ?phase, index).entered();
-            let record = match learner.episode(&mut rig, phase, index) {
-                Ok(r) => r,
-                Err(RigError::Interrupted) => bail!("interrupted"),
-                Err(cause) => {
-                    return Err(EpisodeFailed {
-                        run_id: config.run_id.clone(),
-                        phase,
-                        episode: index,
-                        seed,
-                        cause,
-                    }
-                    .into());
-                }
-            };
-            tracing::debug!(
-                ending = ?record.ending,
-                actions = record.actions,
-                episode_return = record.episode_return,
-                "episode done"
-            );
-            report(&reports, &Report::Episode(record))?;
-            sent += 1;
+    let mut lease = config.lease.start();
+    while sent < total {
+        if actor.shutdown_requested() {
+            bail!("interrupted");
         }
+        if lease.used_up() {
+            return yield_lease(&actor, &reports, &config.run_id, sent);
+        }
+        let (phase, index) = match sent.checked_sub(config.episodes) {
+            None => (Phase::Train, sent),
+            Some(greedy) => (Phase::Greedy, greedy),
+        };
+        let seed = config.episode_seed(phase, index);
+        let _span = tracing::info_span!("episode", trace = seed, ?phase, index).entered();
+        let record = match learner.episode(&mut rig, phase, index) {
+            Ok(r) => r,
+            Err(RigError::Interrupted) => bail!("interrupted"),
+            Err(cause) => {
+                return Err(EpisodeFailed {
+                    run_id: config.run_id.clone(),
+                    phase,
+                    episode: index,
+                    seed,
+                    cause,
+                }
+                .into());
+            }
+        };
+        tracing::debug!(
+            ending = ?record.ending,
+            actions = record.actions,
+            episode_return = record.episode_return,
+            "episode done"
+        );
+        sent += 1;
+        lease.served_one();
+        checkpoint_and_report(
+            &reports,
+            &config.lease,
+            &config.run_id,
+            sent,
+            Report::Episode(record),
+            &learner.state(),
+        )?;
     }
 
     report(

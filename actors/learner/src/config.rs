@@ -6,6 +6,7 @@ use serde::{Deserialize, Serialize};
 use temper_protocol::control::Phase;
 use temper_protocol::seed::{self, Stream};
 
+use crate::lease::LeaseTerms;
 use crate::qtable::Learning;
 
 /// Longest run id accepted: every episode report carries it within the 1024-byte report limit.
@@ -42,6 +43,8 @@ pub struct CoinLearnerConfig {
     pub reply_timeout_s: f64,
     /// \[I\] How long a reply wait spins before it blocks, µs: 0 (block at once, no busy core).
     pub spin_us: u64,
+    /// The lease this process runs under, and the run's checkpoint.
+    pub lease: LeaseTerms,
 }
 
 impl Default for CoinLearnerConfig {
@@ -58,6 +61,7 @@ impl Default for CoinLearnerConfig {
             connect_timeout_s: 20.0,
             reply_timeout_s: 10.0,
             spin_us: 0,
+            lease: LeaseTerms::default(),
         }
     }
 }
@@ -100,6 +104,7 @@ impl CoinLearnerConfig {
         unit_interval("epsilon", self.epsilon)?;
         seconds("connect_timeout_s", self.connect_timeout_s)?;
         seconds("reply_timeout_s", self.reply_timeout_s)?;
+        self.lease.validate().map_err(ConfigError)?;
         Ok(())
     }
 

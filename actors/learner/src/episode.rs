@@ -1,8 +1,7 @@
 //! The S1 episode loop, SPEC §4 (the paper's pseudo-code with its OR→AND bug fixed), over any
 //! [`CoinRig`].
 
-use rand::SeedableRng;
-use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
 use temper_protocol::arm::ArmMotion;
 use temper_protocol::control::{CoinEnding, EpisodeRecord, Phase};
 
@@ -11,25 +10,62 @@ use crate::policy::{effective_actions, eps_greedy, greedy_among};
 use crate::qtable::{Next, QTable};
 use crate::reward::{step_reward, terminal};
 use crate::rig::{CoinRig, RigError};
+use crate::s0::policy_rng::PolicyRng;
 
 /// One coin learning run's learner: the Q table, the policy's random stream and the settings.
 #[derive(Debug, Clone)]
 pub struct CoinLearner {
     config: CoinLearnerConfig,
     q: QTable,
-    rng: ChaCha8Rng,
+    rng: PolicyRng,
+}
+
+/// What a coin learner keeps between episodes: the whole of a checkpoint's state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CoinState {
+    /// The Q table.
+    pub q: QTable,
+    /// The policy's random stream, at its position.
+    pub rng: PolicyRng,
 }
 
 impl CoinLearner {
     /// A fresh learner (Q₀ = 0) for a configuration, which is validated here.
     pub fn new(config: CoinLearnerConfig) -> Result<Self, ConfigError> {
         config.validate()?;
-        let rng = ChaCha8Rng::seed_from_u64(config.policy_seed());
+        let rng = PolicyRng::new(config.policy_seed());
         Ok(Self {
             config,
             q: QTable::new(),
             rng,
         })
+    }
+
+    /// A learner that goes on from a checkpointed `state` of a run with this configuration;
+    /// a stream that is not the run's own is refused.
+    pub fn restore(config: CoinLearnerConfig, state: CoinState) -> Result<Self, ConfigError> {
+        config.validate()?;
+        if state.rng.seed() != config.policy_seed() {
+            return Err(ConfigError(format!(
+                "the checkpoint's policy stream (seed {}) is not run `{}`'s",
+                state.rng.seed(),
+                config.run_id
+            )));
+        }
+        Ok(Self {
+            config,
+            q: state.q,
+            rng: state.rng,
+        })
+    }
+
+    /// Its state, as a checkpoint holds it.
+    pub fn state(&self) -> CoinState {
+        CoinState {
+            q: self.q.clone(),
+            rng: self.rng.clone(),
+        }
     }
 
     /// The configuration.
@@ -96,11 +132,11 @@ impl CoinLearner {
 
         for epoch in 0..epochs {
             let a = if learns {
-                eps_greedy(self.q.row(s), epsilon, &mut self.rng)
+                eps_greedy(self.q.row(s), epsilon, self.rng.rng())
             } else {
                 // [I] The frozen greedy policy skips actions that would only push closed
                 // fingers (unvisited actions keep the optimistic Q₀ = 0 and would trap it).
-                greedy_among(self.q.row(s), effective_actions(closed_now), &mut self.rng)
+                greedy_among(self.q.row(s), effective_actions(closed_now), self.rng.rng())
             };
             let after = rig.step(a)?;
             closed_now = after.closed;
@@ -364,5 +400,31 @@ mod tests {
                 other => panic!("impossible ending {other:?} in this world"),
             }
         }
+    }
+
+    #[test]
+    fn a_learner_restored_from_its_checkpoint_goes_on_as_if_never_stopped() {
+        let run = |l: &mut CoinLearner, rig: &mut FakeRig, range: std::ops::Range<u32>| {
+            range
+                .map(|i| l.episode(rig, Phase::Train, i).unwrap())
+                .collect::<Vec<_>>()
+        };
+        let mut straight = learner(50, 0.3);
+        let all = run(&mut straight, &mut FakeRig::new(Pick::OnClosure), 0..12);
+        let mut first = learner(50, 0.3);
+        let mut head = run(&mut first, &mut FakeRig::new(Pick::OnClosure), 0..5);
+        let bytes = temper_protocol::codec::encode(&first.state()).unwrap();
+        let state: CoinState = temper_protocol::codec::decode(&bytes).unwrap();
+        let mut second = CoinLearner::restore(first.config().clone(), state).unwrap();
+        // Another rig, as the next lease may give.
+        head.extend(run(&mut second, &mut FakeRig::new(Pick::OnClosure), 5..12));
+        assert_eq!(head, all);
+        assert_eq!(second.q(), straight.q());
+        let other = CoinLearnerConfig {
+            run_seed: 12,
+            ..first.config().clone()
+        };
+        let err = CoinLearner::restore(other, first.state()).unwrap_err();
+        assert!(err.0.contains("policy stream"), "{err}");
     }
 }

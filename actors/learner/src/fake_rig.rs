@@ -51,6 +51,8 @@ pub struct FakeRig {
     pub fault_on_step: Option<u32>,
     /// The gripper reports a step index out of range.
     pub bad_steps: bool,
+    /// The arm refuses targets farther than this from the table's origin, mm.
+    pub reach_mm: f32,
     /// Every call, in order.
     pub calls: Vec<Call>,
     steps: [u8; 2],
@@ -69,6 +71,7 @@ impl FakeRig {
             malformed: 0,
             fault_on_step: None,
             bad_steps: false,
+            reach_mm: f32::INFINITY,
             calls: Vec::new(),
             steps: [0; 2],
             time_ns: 5_000_000_000,
@@ -108,6 +111,13 @@ impl CoinRig for FakeRig {
 
     fn arm(&mut self, motion: ArmMotion, target_mm: [f32; 2]) -> Result<(), RigError> {
         self.calls.push(Call::Arm(motion, target_mm));
+        if target_mm[0].hypot(target_mm[1]) > self.reach_mm {
+            return Err(RigError::Peer {
+                device: Device::Arm,
+                verdict: Verdict::Refused,
+                reason: "target outside the envelope".into(),
+            });
+        }
         if motion == ArmMotion::Away {
             let closed = self.steps.iter().all(|&i| i >= self.close_at);
             let picked = match self.pick {

@@ -5,6 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::CoinLearnerConfig;
 use crate::s0_config::GraspabilityConfig;
+use crate::self_test::SelfTestConfig;
 
 /// What one learner process runs (JSON `{"kind": "coin", …}` or `{"kind": "graspability", …}`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
@@ -14,6 +15,8 @@ pub enum LearnerConfig {
     Coin(CoinLearnerConfig),
     /// An S0 graspability learning run (SPEC §3).
     Graspability(GraspabilityConfig),
+    /// A rig's self-test ([`crate::self_test`]), run before the rig's next lease.
+    SelfTest(SelfTestConfig),
 }
 
 /// A `--config` that is not a learner configuration; the message names what is wrong.
@@ -21,7 +24,7 @@ pub enum LearnerConfig {
 #[error("invalid learner --config: {0}")]
 pub struct LearnerConfigError(pub String);
 
-const KINDS: &str = r#""kind": "coin" or "kind": "graspability""#;
+const KINDS: &str = r#""kind": "coin", "graspability" or "self-test""#;
 
 impl LearnerConfig {
     /// Parses `--config`; `None` (no `--config` at all, as when started by hand) is a coin run
@@ -55,6 +58,7 @@ impl LearnerConfig {
         match self {
             Self::Coin(c) => &c.run_id,
             Self::Graspability(c) => &c.run_id,
+            Self::SelfTest(_) => "self-test",
         }
     }
 }

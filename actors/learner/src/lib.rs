@@ -19,6 +19,7 @@ pub mod actor;
 pub mod config;
 pub mod episode;
 pub mod learner_config;
+pub mod lease;
 mod link;
 pub mod policy;
 pub mod process_rig;
@@ -34,6 +35,7 @@ pub mod s0_measure;
 pub mod s0_process_rig;
 pub mod s0_reply;
 pub mod s0_trial;
+pub mod self_test;
 pub mod state;
 
 #[cfg(test)]

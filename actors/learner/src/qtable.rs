@@ -1,5 +1,6 @@
 //! The S1 Q table (625 states × 3 actions) and its update, SPEC §4 Eq. 1.
 
+use serde::{Deserialize, Serialize};
 use temper_protocol::gripper::FingerAction;
 
 use crate::state::{STATE_COUNT, State};
@@ -34,9 +35,32 @@ pub struct Learning {
 }
 
 /// A 625 × 3 table of action values, all starting at Q₀ = 0.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "Vec<QRow>", into = "Vec<QRow>")]
 pub struct QTable {
     rows: Box<[QRow]>,
+}
+
+impl TryFrom<Vec<QRow>> for QTable {
+    type Error = String;
+    /// A checkpointed table: exactly one row per state, every value finite.
+    fn try_from(rows: Vec<QRow>) -> Result<Self, String> {
+        if rows.len() != STATE_COUNT {
+            return Err(format!("Q has {} rows, not {STATE_COUNT}", rows.len()));
+        }
+        if let Some(i) = rows.iter().position(|r| r.iter().any(|q| !q.is_finite())) {
+            return Err(format!("Q row {i} holds a value that is not finite"));
+        }
+        Ok(Self {
+            rows: rows.into_boxed_slice(),
+        })
+    }
+}
+
+impl From<QTable> for Vec<QRow> {
+    fn from(q: QTable) -> Self {
+        q.rows.into_vec()
+    }
 }
 
 impl Default for QTable {

@@ -4,8 +4,12 @@
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
+use serde::Serialize;
+use serde::de::DeserializeOwned;
 use temper_protocol::control::{Report, ReportTopic};
 use temper_runtime::{Actor, ControlSender, RuntimeError};
+
+use crate::lease::{Checkpoint, LeaseTerms};
 
 /// A runtime error as the run's error: shutdown becomes "interrupted", anything else passes
 /// unchanged.
@@ -23,6 +27,67 @@ pub(crate) fn report(tx: &ControlSender<ReportTopic>, msg: &Report) -> anyhow::R
     if delivered == 0 {
         bail!("no orchestrator receives `control/reports` any more: the report was not delivered");
     }
+    Ok(())
+}
+
+/// Writes the run's checkpoint after record number `records` (when the lease names a file),
+/// then reports the record: a record is never reported before the state that follows it is
+/// saved, so the next lease can always go on from the last record the orchestrator has.
+pub(crate) fn checkpoint_and_report<S: Serialize>(
+    tx: &ControlSender<ReportTopic>,
+    terms: &LeaseTerms,
+    run_id: &str,
+    records: u32,
+    msg: Report,
+    state: &S,
+) -> anyhow::Result<()> {
+    if let Some(path) = &terms.checkpoint {
+        Checkpoint::new(run_id, records, msg.clone(), state)
+            .map_err(|e| anyhow!("cannot encode the checkpoint of run `{run_id}`: {e}"))?
+            .write(path, terms.durable)?;
+    }
+    report(tx, &msg)
+}
+
+/// The state and record count of the run's checkpoint, when the lease names one that exists.
+pub(crate) fn restore<S: DeserializeOwned>(
+    terms: &LeaseTerms,
+    run_id: &str,
+) -> anyhow::Result<Option<(u32, S)>> {
+    let Some(path) = &terms.checkpoint else {
+        return Ok(None);
+    };
+    let Some(c) = Checkpoint::read(path, run_id)? else {
+        return Ok(None);
+    };
+    let state = c
+        .state()
+        .map_err(|why| anyhow!("checkpoint {}: {why}", path.display()))?;
+    tracing::info!(
+        run = run_id,
+        records = c.records,
+        "restored from checkpoint"
+    );
+    Ok(Some((c.records, state)))
+}
+
+/// Ends this lease before the run's end: says so (the state is in the checkpoint) and waits
+/// for the release, like a finished run.
+pub(crate) fn yield_lease(
+    actor: &Actor,
+    tx: &ControlSender<ReportTopic>,
+    run_id: &str,
+    records: u32,
+) -> anyhow::Result<()> {
+    tracing::info!(run = run_id, records, "lease used up: yielding the rig");
+    report(
+        tx,
+        &Report::Yielded {
+            run_id: run_id.to_string(),
+            records,
+        },
+    )?;
+    wait_for_release(actor);
     Ok(())
 }
 

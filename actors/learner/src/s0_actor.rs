@@ -6,7 +6,9 @@ use temper_protocol::control::{ActorKind, Report, ReportTopic};
 use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ActorArgs, ControlSender};
 
-use crate::reporting::{interrupted_or, report, wait_for_release};
+use crate::reporting::{
+    checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+};
 use crate::s0::{GraspabilityLearner, TrialError, TrialRig, Verdict};
 use crate::s0_config::GraspabilityConfig;
 use crate::s0_process_rig::{PairsError, ProcessTrialRig};
@@ -30,7 +32,8 @@ pub struct TrialAborted {
 
 /// Runs one S0 graspability run against rig `args.rig`: the object's pairs from grasp
 /// planning, then trials until a verdict, one [`Report::Trial`] each, between `Started` and
-/// `Finished`. Exits with an error when grasp planning gives no pairs, on an aborted trial,
+/// `Finished`; with a checkpoint it goes on from there, and a lease used up first ends with
+/// `Yielded`. Exits with an error when grasp planning gives no pairs, on an aborted trial,
 /// at `max_trials`, on a lost orchestrator, or on shutdown ("interrupted").
 pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Result<()> {
     config.validate()?;
@@ -52,7 +55,18 @@ pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Resul
             )
         }
     };
-    let mut learner = GraspabilityLearner::new(config.learner.clone(), n)?;
+    let mut learner = match restore::<GraspabilityLearner>(&config.lease, &config.run_id)? {
+        Some((_, l)) if l.pairs() != n || l.config() != &config.learner => bail!(
+            "the checkpoint of run `{}` is of another run ({} pairs, {}) than this one \
+             ({n} pairs, {})",
+            config.run_id,
+            l.pairs(),
+            l.config().method.label(),
+            config.learner.method.label()
+        ),
+        Some((_, l)) => l,
+        None => GraspabilityLearner::new(config.learner.clone(), n)?,
+    };
     tracing::info!(
         run = %config.run_id,
         rig = actor.rig(),
@@ -70,7 +84,9 @@ pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Resul
     )
     .context("sending Started")?;
 
-    let verdict = run_trials(&actor, &config, &mut learner, &mut rig, &reports)?;
+    let Some(verdict) = run_trials(&actor, &config, &mut learner, &mut rig, &reports)? else {
+        return yield_lease(&actor, &reports, &config.run_id, learner.trials());
+    };
     tracing::info!(
         ?verdict,
         trials = learner.trials(),
@@ -88,17 +104,22 @@ pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Resul
     Ok(())
 }
 
-/// The reference trial loop over the rig, each record reported before the next trial starts.
+/// The reference trial loop over the rig, each record checkpointed and reported before the
+/// next trial starts; None when the lease is used up before a verdict.
 fn run_trials(
     actor: &Actor,
     config: &GraspabilityConfig,
     learner: &mut GraspabilityLearner,
     rig: &mut ProcessTrialRig<'_>,
     reports: &ControlSender<ReportTopic>,
-) -> anyhow::Result<Verdict> {
+) -> anyhow::Result<Option<Verdict>> {
+    let mut lease = config.lease.start();
     loop {
         if actor.shutdown_requested() {
             bail!("interrupted");
+        }
+        if learner.verdict().is_none() && lease.used_up() {
+            return Ok(None);
         }
         if learner.verdict().is_none() && learner.trials() >= config.max_trials {
             bail!(
@@ -137,17 +158,23 @@ fn run_trials(
             decision = ?record.decision,
             "trial done"
         );
-        report(
+        lease.served_one();
+        checkpoint_and_report(
             reports,
-            &Report::Trial {
+            &config.lease,
+            &config.run_id,
+            learner.trials(),
+            Report::Trial {
                 run_id: config.run_id.clone(),
                 record,
             },
+            learner,
         )?;
     }
     learner
         .verdict()
         .context("the trial loop ended without a verdict")
+        .map(Some)
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use temper_protocol::s0_world::ObjectKind;
 use temper_protocol::seed::{self, Stream};
 
 use crate::config::{MAX_RUN_ID_LEN, positive_seconds};
+use crate::lease::LeaseTerms;
 use crate::link::Timing;
 use crate::s0::{S0ConfigError, S0LearnerConfig};
 
@@ -59,6 +60,8 @@ pub struct GraspabilityConfig {
     pub reply_timeout_s: f64,
     /// How long a reply wait spins before it blocks, µs: 0 (block at once, no busy core).
     pub spin_us: u64,
+    /// The lease this process runs under, and the run's checkpoint.
+    pub lease: LeaseTerms,
 }
 
 impl Default for GraspabilityConfig {
@@ -73,6 +76,7 @@ impl Default for GraspabilityConfig {
             connect_timeout_s: 20.0,
             reply_timeout_s: 10.0,
             spin_us: 0,
+            lease: LeaseTerms::default(),
         }
     }
 }
@@ -113,6 +117,7 @@ impl GraspabilityConfig {
         }
         seconds("connect_timeout_s", self.connect_timeout_s)?;
         seconds("reply_timeout_s", self.reply_timeout_s)?;
+        self.lease.validate().map_err(invalid)?;
         Ok(())
     }
 
