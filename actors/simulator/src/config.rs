@@ -25,6 +25,8 @@ pub struct Config {
     pub present: crate::s0::PresentConfig,
     /// The S0 rig: the arm's home, the Cyton gripper's servo, the grasp model.
     pub s0_rig: crate::s0::RigConfig,
+    /// Emulator mode: the rig's servos also as a wire-level Dynamixel bus on a pty.
+    pub servo_bus: Option<crate::ServoBusConfig>,
 }
 
 /// One finger servo's travel and loads, raw Dynamixel counts (S1 Table II).
@@ -287,6 +289,16 @@ impl Config {
         if let Some(p) = self.s0_rig.problem() {
             return Err(ConfigError(p));
         }
+        if let Some(bus) = &self.servo_bus {
+            // The emulated servos answer at once (a status within the host's reply timeout);
+            // pacing them in wall time would need servos that move while polled.
+            check(!self.realtime, || {
+                "`servo_bus` cannot run with `realtime`: the emulated servos answer at once".into()
+            })?;
+            if let Some(p) = bus.problem(g.servo_ids) {
+                return Err(ConfigError(p));
+            }
+        }
         Ok(())
     }
 }
@@ -331,5 +343,19 @@ mod tests {
         c = Config::default();
         c.s0_rig.holding_load = 0;
         assert!(c.validate().unwrap_err().0.contains("s0_rig.holding_load"));
+        c = Config::default();
+        c.servo_bus = Some(crate::ServoBusConfig::default());
+        assert_eq!(c.validate(), Ok(()));
+        c.realtime = true;
+        assert!(c.validate().unwrap_err().0.contains("realtime"));
+        c.realtime = false;
+        c.gripper.servo_ids = [3, 4];
+        c.servo_bus = serde_json::from_str(r#"{"faults":[{"id":1,"kind":"stuck"}]}"#).ok();
+        assert!(
+            c.validate()
+                .unwrap_err()
+                .0
+                .contains("no emulated servo has id 1")
+        );
     }
 }

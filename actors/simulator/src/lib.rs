@@ -9,6 +9,18 @@
 //! camera. The message-level S0 handlers are [`serve_object_reset`], [`serve_tool`],
 //! [`serve_rig_bus`] and [`serve_world`].
 //!
+//! # Emulator mode (`"servo_bus"`, [`ServoBusConfig`])
+//!
+//! The simulator also presents the rig's servos as Dynamixel servos on pseudo-terminals
+//! ([`EmulatedBuses`]): S1's fingers on one, S0's Cyton gripper servo 7 on another (a host
+//! port has one opener). Each instruction packet goes through the same handler as a gripper-bus
+//! message ([`serve_rig_bus`]), so a driver's Dynamixel backend sees the same physics and
+//! simulated time as its `sim` backend; the clock register (address 248) holds the simulated
+//! ns. The iceoryx2 loop, the smart camera and the buses share the state through
+//! [`SharedRig`]'s locks. Each pty path is written to its `pty_link` file; faults from the
+//! config are injected from the start. Dependency: `temper-servo-bus` (the wire protocol, the
+//! control tables, the pty and the fault injection, shared with the drivers' client).
+//!
 //! # Coin physics: our reading of SPEC §4 (\[I\], every number a [`CoinConfig`] field)
 //!
 //! - **Scene.** [`World::reset`] seeds one `ChaCha8Rng` with the episode seed and draws, in this
@@ -50,12 +62,18 @@
 mod bus;
 mod coin;
 mod config;
+mod emulated_bus;
 mod finger;
 pub mod s0;
 mod s0_link;
 mod serve;
+mod servo_bus_config;
+mod shared_rig;
 mod smart_camera;
 mod world;
+
+#[cfg(test)]
+mod driver_parity_tests;
 
 pub use bus::{ERR_INSTRUCTION, ERR_RANGE, serve_arm, serve_gripper_bus};
 pub use coin::{Coin, CoinPlace, Extraction, contact_index, extraction_probability};
@@ -63,10 +81,13 @@ pub use config::{
     ArmConfig, CoinConfig, Config, ConfigError, FingerLimits, GripperConfig, STEPS,
     SmartCameraConfig, SmartCameraMode,
 };
+pub use emulated_bus::{EmulatedBusError, EmulatedBuses, RigServos};
 pub use finger::Finger;
 pub use s0_link::{
     ToolCommandError, serve_object_reset, serve_rig_bus, serve_tool, serve_world, tool_move,
 };
 pub use serve::run;
+pub use servo_bus_config::{FaultConfig, FaultName, ServoBusConfig};
+pub use shared_rig::{Poisoned, RigGuard, SharedRig};
 pub use smart_camera::{SmartCamera, SmartCameraError};
 pub use world::{Motion, World, WorldError};

@@ -1,6 +1,8 @@
-//! The actor shell: the world behind iceoryx2 services and the smart camera's UDP socket.
+//! The actor shell: the world behind iceoryx2 services, the smart camera's UDP socket and, in
+//! emulator mode, the servo buses on pseudo-terminals ([`crate::SharedRig`] says why they
+//! share the state through locks).
 
-use std::sync::{Arc, Mutex, MutexGuard};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::Context;
@@ -16,24 +18,35 @@ use temper_runtime::{Actor, ActorArgs, Flow};
 use crate::bus::serve_arm;
 use crate::s0::RigState;
 use crate::s0_link::{serve_object_reset, serve_rig_bus, serve_tool, serve_world};
+use crate::shared_rig::{RigGuard, SharedRig};
 use crate::world::Motion;
-use crate::{Config, SmartCamera, World};
+use crate::{Config, EmulatedBuses, SmartCamera, World};
 
 /// Runs the simulator of one rig: serves scene resets (S1 coin and S0 object), the gripper's
 /// servo bus (S1 fingers and the S0 Cyton gripper), the arm's sim links (S1 moves and the S0
-/// tool) and the world state over iceoryx2, and the smart camera over UDP, until shutdown.
+/// tool) and the world state over iceoryx2, the smart camera over UDP and, with `servo_bus`,
+/// the servos as Dynamixels on pseudo-terminals, until shutdown.
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: Config = args.parse_config()?;
     cfg.validate()?;
     let actor = Actor::start(ActorKind::Simulator, args)?;
     let _span = tracing::info_span!("simulator", rig = actor.rig()).entered();
-    let world = Arc::new(Mutex::new(World::new(&cfg)));
-    let camera = SmartCamera::spawn(&cfg.smart_camera, Arc::clone(&world))?;
+    let rig = RigState::new(&cfg.s0_rig, &cfg.present).context("S0 object shapes")?;
+    let shared = SharedRig::new(World::new(&cfg), rig);
+    let camera = SmartCamera::spawn(&cfg.smart_camera, Arc::clone(shared.world()))?;
     tracing::info!(
         addr = %camera.local_addr(),
         mode = ?cfg.smart_camera.mode,
         "smart camera bound"
     );
+    // Before the services: a driver started once they appear finds its pty path written.
+    let buses = match &cfg.servo_bus {
+        Some(b) => Some(
+            EmulatedBuses::spawn(b, cfg.gripper.servo_ids, &shared)
+                .context("emulated servo bus")?,
+        ),
+        None => None,
+    };
 
     let scene_rx = Receiver::<SceneResetTopic>::open(&actor, Role::Serve)?;
     let scene_tx = Sender::<SceneReadyTopic>::open(&actor, Role::Serve)?;
@@ -48,68 +61,81 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let tool_rx = Receiver::<SimToolCommandTopic>::open(&actor, Role::Serve)?;
     let tool_tx = Sender::<SimToolStateTopic>::open(&actor, Role::Serve)?;
     let servo_ids = cfg.gripper.servo_ids;
-    // The S0 trial: only this loop touches it (the smart camera sees the S1 world alone).
-    let mut rig = RigState::new(&cfg.s0_rig, &cfg.present).context("S0 object shapes")?;
 
     let result = actor.serve(
         &[&scene_rx, &bus_rx, &arm_rx, &object_rx, &world_rx, &tool_rx],
         || {
             while let Some(req) = object_rx.try_recv()? {
                 let _s = tracing::debug_span!("object", trace = req.header.trace_id).entered();
-                let ready = serve_object_reset(&*lock(&world)?, &mut rig, &req);
+                let ready = {
+                    let mut g = lock(&shared)?;
+                    serve_object_reset(&g.world, &mut g.s0, &req)
+                };
                 scene_tx.send(ready)?;
             }
             while let Some(req) = world_rx.try_recv()? {
-                let state = serve_world(&*lock(&world)?, &rig, &req);
+                let state = {
+                    let g = lock(&shared)?;
+                    serve_world(&g.world, &g.s0, &req)
+                };
                 world_tx.send(state)?;
             }
             while let Some(req) = tool_rx.try_recv()? {
                 let _s = tracing::debug_span!("tool", trace = req.header.trace_id).entered();
-                let (state, motion) = serve_tool(&mut *lock(&world)?, &mut rig, &req);
+                let (state, motion) = {
+                    let mut g = lock(&shared)?;
+                    serve_tool(&mut g.world, &mut g.s0, &req)
+                };
                 pace(&actor, cfg.realtime, motion.duration);
                 tool_tx.send(state)?;
             }
             while let Some(req) = scene_rx.try_recv()? {
                 let _s = tracing::debug_span!("scene", trace = req.header.trace_id).entered();
-                let mut w = lock(&world)?;
+                let mut g = lock(&shared)?;
+                let w = &mut g.world;
                 w.reset(req.episode_seed);
                 tracing::debug!(seed = req.episode_seed, coin = ?w.coin(), "scene reset");
                 let ready = SceneReady {
                     header: req.header.reply(),
                     sim_time_ns: w.sim_time_ns(),
                 };
-                drop(w);
+                drop(g);
                 scene_tx.send(ready)?;
             }
             while let Some(req) = bus_rx.try_recv()? {
                 let _s = tracing::debug_span!("gripper_bus", trace = req.header.trace_id).entered();
-                let (state, motion) = serve_rig_bus(&mut *lock(&world)?, &mut rig, servo_ids, &req);
+                let (state, motion) = {
+                    let mut g = lock(&shared)?;
+                    serve_rig_bus(&mut g.world, &mut g.s0, servo_ids, &req)
+                };
                 report(&motion);
                 pace(&actor, cfg.realtime, motion.duration);
                 bus_tx.send(state)?;
             }
             while let Some(req) = arm_rx.try_recv()? {
                 let _s = tracing::debug_span!("arm", trace = req.header.trace_id).entered();
-                let (state, motion) = serve_arm(&mut *lock(&world)?, &req);
+                let (state, motion) = serve_arm(&mut lock(&shared)?.world, &req);
                 report(&motion);
                 pace(&actor, cfg.realtime, motion.duration);
                 arm_tx.send(state)?;
             }
+            if buses.as_ref().is_some_and(|b| !b.are_running()) {
+                anyhow::bail!("an emulated servo bus stopped serving");
+            }
             Ok::<_, anyhow::Error>(Flow::Continue)
         },
     );
+    drop(buses);
     camera.stop();
     result
 }
 
-fn lock(world: &Mutex<World>) -> anyhow::Result<MutexGuard<'_, World>> {
-    world
-        .lock()
-        .map_err(|_| anyhow::anyhow!("the smart camera thread panicked holding the world"))
-        .context("simulator world")
+fn lock(shared: &SharedRig) -> anyhow::Result<RigGuard<'_>> {
+    shared.lock().context("simulator world")
 }
 
-fn report(motion: &Motion) {
+/// Logs the episode's extraction attempt when `motion` made it.
+pub(crate) fn report(motion: &Motion) {
     if let Some(e) = motion.extraction {
         tracing::debug!(
             picked = e.picked,
