@@ -1,12 +1,14 @@
 //! Control-loop latency (`cargo bench --bench latency [-- --quick] [-- --pin]`): the iceoryx2
-//! floor in three wait modes, the one-process, Unix-socket and UDP baselines, and large
-//! payloads loaned in place against copied through a socket, and temper's S1 step through
-//! `temper actor` processes, all in one run, every path between real processes (this binary
-//! re-executes itself as the peer).
+//! floor in three wait modes, the one-process, Unix-socket and UDP baselines, large payloads
+//! loaned in place (written and read, or only handed off) against copied through a socket,
+//! temper's S1 step and S0 trial (per stage) through `temper actor` processes, and S1 / S0
+//! throughput against one process, all in one run, every path between real processes (this
+//! binary re-executes itself as the peer).
 //!
 //! The harness is the `temper-bench` crate; this is its thin entry point. Results go to
 //! `target/bench-latency/` (`--out DIR` or `TEMPER_BENCH_OUT` to change): `latency.csv`,
-//! `latency.md` and `latency.svg`, with the machine they ran on.
+//! `throughput.csv`, `latency.md` (with issue 5's targets checked) and `latency.svg`, with the
+//! machine they ran on.
 
 use std::process::ExitCode;
 

@@ -1,6 +1,9 @@
 //! The iceoryx2 floor: publish-subscribe ping-pong between two processes. Requests are `[u8]`
 //! slices loaned from shared memory and written in place; replies likewise; each side reads
-//! the whole payload where it lies. In the blocking modes each send is followed by a notify
+//! the whole payload where it lies. The hand-off variant ([`Transport::Iceoryx2Handoff`])
+//! writes the header and the first byte of each page, and the receiver reads the header and
+//! those bytes: the cost of handing a loaned buffer over, without the payload work. In the
+//! blocking modes each send is followed by a notify
 //! on an event service of the same name, as temper's channels do.
 
 use std::time::{Duration, Instant};
@@ -17,8 +20,11 @@ use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use temper_runtime::Domain;
 
 use crate::measure::{RoundTrip, Summary, measure};
-use crate::path::{PathSpec, WaitMode};
-use crate::payload::{REPLY_BYTES, checksum, expected_checksum, fill_byte, verify};
+use crate::path::{PathSpec, Transport, WaitMode};
+use crate::payload::{
+    REPLY_BYTES, checksum, expected_checksum, expected_touched_checksum, fill_byte, touched,
+    touched_checksum, verify,
+};
 use crate::peer::{PeerProcess, PeerRole, announce_ready};
 use crate::{BenchError, Context};
 
@@ -130,19 +136,38 @@ fn open_end(domain: &Domain, out: &str, inn: &str, max_len: usize) -> Result<End
 }
 
 impl End {
-    /// Loans `len` bytes, writes the pattern of `stamp.seq` in place, sends, and notifies
-    /// unless the peer busy-polls.
-    fn send(&self, stamp: Stamp, len: usize, mode: WaitMode) -> Result<(), BenchError> {
+    /// Loans `len` bytes, writes the pattern of `stamp.seq` in place (every byte, or with
+    /// `handoff` the first byte of each page only: [`touched`]), sends, and notifies unless
+    /// the peer busy-polls.
+    fn send(
+        &self,
+        stamp: Stamp,
+        len: usize,
+        mode: WaitMode,
+        handoff: bool,
+    ) -> Result<(), BenchError> {
         let mut sample = self
             .publisher
             .loan_slice_uninit(len)
             .map_err(|e| BenchError::ipc(format!("loan of {len} B"), e))?;
         *sample.user_header_mut() = stamp;
         let byte = fill_byte(stamp.seq);
-        let delivered = sample
-            .write_from_fn(|_| byte)
-            .send()
-            .map_err(|e| BenchError::ipc("send", e))?;
+        let sample = if handoff {
+            let payload = sample.payload_mut();
+            for i in touched(len) {
+                if let Some(b) = payload.get_mut(i) {
+                    b.write(byte);
+                }
+            }
+            // SAFETY: the slice lies in the publisher's mmap'd shared-memory segment, whose
+            // bytes are all initialised (zero-filled by the kernel or left by an earlier
+            // sample); any u8 value is valid, and the receiver reads only the bytes written
+            // above (`touched_checksum`).
+            unsafe { sample.assume_init() }
+        } else {
+            sample.write_from_fn(|_| byte)
+        };
+        let delivered = sample.send().map_err(|e| BenchError::ipc("send", e))?;
         if delivered == 0 {
             return Err(BenchError::Peer("no subscriber received the sample".into()));
         }
@@ -242,7 +267,9 @@ impl RoundTrip for Ping<'_> {
             checksum: 0,
             stop: 0,
         };
-        self.end.send(stamp, self.spec.size, self.spec.mode)?;
+        let handoff = self.spec.transport == Transport::Iceoryx2Handoff;
+        self.end
+            .send(stamp, self.spec.size, self.spec.mode, handoff)?;
         let deadline = Instant::now() + REPLY_TIMEOUT;
         let reply = self
             .end
@@ -258,7 +285,17 @@ impl RoundTrip for Ping<'_> {
             seq,
             detail,
         };
-        verify(seq, self.spec.size, s.seq, s.checksum).map_err(corrupt)?;
+        if handoff {
+            let want = expected_touched_checksum(self.spec.size, seq);
+            if s.seq != seq || s.checksum != want {
+                return Err(corrupt(format!(
+                    "hand-off echo: request {}, touched checksum {} (expected {want})",
+                    s.seq, s.checksum
+                )));
+            }
+        } else {
+            verify(seq, self.spec.size, s.seq, s.checksum).map_err(corrupt)?;
+        }
         let read = checksum(reply.payload());
         if read != expected_checksum(REPLY_BYTES, seq) || reply.payload().len() != REPLY_BYTES {
             return Err(corrupt(format!("reply payload checksum {read}")));
@@ -272,7 +309,7 @@ impl RoundTrip for Ping<'_> {
             checksum: 0,
             stop: 1,
         };
-        self.end.send(stop, 1, self.spec.mode)
+        self.end.send(stop, 1, self.spec.mode, false)
     }
 }
 
@@ -332,13 +369,17 @@ pub fn serve(role: &PeerRole) -> Result<(), BenchError> {
         if s.stop != 0 {
             return Ok(());
         }
-        let sum = checksum(request.payload());
+        let sum = match role.transport {
+            // The hand-off receiver reads the header and the touched bytes only.
+            Transport::Iceoryx2Handoff => touched_checksum(request.payload()),
+            _ => checksum(request.payload()),
+        };
         drop(request);
         let reply = Stamp {
             seq: s.seq,
             checksum: sum,
             stop: 0,
         };
-        end.send(reply, REPLY_BYTES, role.mode)?;
+        end.send(reply, REPLY_BYTES, role.mode, false)?;
     }
 }

@@ -7,23 +7,33 @@
 //! - *floor*: raw iceoryx2 pub-sub ping-pong, busy-poll, spin-then-block, blocking on a WaitSet;
 //! - *baselines*: one-process function call, Unix socket with bincode framing, UDP loopback;
 //! - *large payloads*: 64 B … 4 MiB and a 640×480 depth frame, an iceoryx2 slice loaned and
-//!   written in place against the same bytes through a Unix socket;
+//!   written in place, the same slice handed off (header and one byte per page, [`iox`]),
+//!   and the same bytes through a Unix socket;
 //! - *temper's hops* (given the `temper` binary): the S1 epoch step learner → gripper-driver →
-//!   simulator and back, through temper_runtime channels and `temper actor` processes.
+//!   simulator and back ([`s1`]), and one S0 trial through the rig's six actor processes,
+//!   broken down per stage from the headers' timestamps ([`s0`], [`s0_stages`]);
+//! - *throughput* ([`throughput`]): S1 epochs and S0 trials per second through the processes,
+//!   and S1 epochs in one process ([`s1_inprocess`]).
 //!
-//! Output ([`write`]): `latency.csv` (ns), `latency.md` (µs) and `latency.svg`, with the
-//! machine ([`machine`]). `benches/latency.rs` and a `temper bench` subcommand call the same
-//! [`main_with`]; temper's own hops plug in at [`path::Transport`] and [`connect`].
+//! Output ([`write`]): `latency.csv` (ns), `throughput.csv`, `latency.md` (µs, with issue 5's
+//! targets checked: [`targets`]) and `latency.svg`, with the machine ([`machine`]).
+//! `benches/latency.rs` and a `temper bench` subcommand call the same [`main_with`]; temper's
+//! own hops plug in at [`path::Transport`] and [`connect`].
 //!
 //! Dependencies: `iceoryx2` (the transport under test), `temper-runtime` (its `Domain`: the
 //! run's prefix and iceoryx2's own dead-node cleanup; its channels for temper's hops),
-//! `temper-protocol` (the gripper messages of the S1 step), `hdrhistogram` (percentiles with a
-//! bounded error over every sample, no trimming), `bincode` + `serde` (the socket baselines'
-//! framing, the workspace's codec), `plotters` (the SVG, as the orchestrator's plots),
-//! `libc` (CPU pinning and the peer's parent-death signal), `thiserror` (the error enum).
+//! `temper-protocol` (the messages of the S1 step and the S0 trial), `temper-learner` (the S0
+//! learner's own `ProcessTrialRig` and `run_trial`, so the bench sends the trial an experiment
+//! sends), `temper-gripper-driver` and `temper-simulator` (their pure logic, called directly
+//! for the one-process S1 baseline), `serde_json` (actor configurations), `hdrhistogram`
+//! (percentiles with a bounded error over every sample, no trimming), `bincode` + `serde` (the
+//! socket baselines' framing, the workspace's codec), `plotters` (the SVG, as the
+//! orchestrator's plots), `libc` (CPU pinning and the peer's parent-death signal), `thiserror`
+//! (the error enum).
 
 #![warn(missing_docs)]
 
+pub mod actor_process;
 pub mod error;
 pub mod framing;
 pub mod inprocess;
@@ -38,14 +48,21 @@ pub mod placement;
 pub mod plot;
 pub mod report;
 pub mod run;
+pub mod s0;
+pub mod s0_stages;
 pub mod s1;
+pub mod s1_inprocess;
 pub mod socket;
+pub mod targets;
+pub mod throughput;
+pub mod wait_mode;
 
 pub use error::BenchError;
 pub use machine::Machine;
 pub use measure::{RoundTrip, Summary};
 pub use options::Options;
-pub use path::{Group, PathSpec, Transport, WaitMode};
+pub use path::{Group, PathSpec, S0Stage, Transport, WaitMode};
 pub use peer::serve_if_peer;
 pub use report::{Report, Row};
 pub use run::{Context, Written, connect, main_with, run, run_paths, write};
+pub use throughput::{Through, Throughput, ThroughputSpec, Work};

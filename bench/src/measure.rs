@@ -79,7 +79,7 @@ pub fn histogram() -> Result<Histogram<u64>, BenchError> {
 /// Runs `warmup` untimed round trips, then `samples` timed ones (seqs continue), then
 /// [`RoundTrip::finish`].
 pub fn measure(
-    rt: &mut impl RoundTrip,
+    rt: &mut (impl RoundTrip + ?Sized),
     warmup: usize,
     samples: usize,
 ) -> Result<Summary, BenchError> {

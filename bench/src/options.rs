@@ -17,6 +17,11 @@ pub const SPIN_ENV: &str = "TEMPER_BENCH_SPIN_US";
 /// `--temper PATH`: the `temper` binary whose actors temper's hops are measured through.
 pub const TEMPER_ENV: &str = "TEMPER_BENCH_TEMPER";
 
+/// Timed S0 trials per wait mode in a full run: a trial renders and perceives three or four
+/// 640×480 frames (tens of ms), so 10⁵ of them would take hours; 300 keep the run within its
+/// 15 minutes and still give a p99 (not a p99.9) from samples.
+pub const S0_TRIALS: usize = 300;
+
 /// The spin budget when none is given: a few round trips of the busy-poll floor.
 pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
 
@@ -99,17 +104,22 @@ impl Options {
         Ok(o)
     }
 
-    /// Samples per path: ≥ 10⁵ (≥ 10⁴ for large payloads), or a handful when quick.
+    /// Samples per path: ≥ 10⁵ (≥ 10⁴ for large payloads; [`S0_TRIALS`] S0 trials per wait
+    /// mode), or a handful when quick.
     pub fn counts(&self) -> Counts {
         if self.quick {
             Counts {
                 small: 200,
                 large: 20,
+                trials: 3,
+                epochs: 200,
             }
         } else {
             Counts {
                 small: 100_000,
                 large: 10_000,
+                trials: S0_TRIALS,
+                epochs: 20_000,
             }
         }
     }
@@ -146,6 +156,7 @@ mod tests {
         assert_eq!(o.temper, None);
         assert_eq!(o.counts().small, 100_000);
         assert_eq!(o.counts().large, 10_000);
+        assert_eq!(o.counts().trials, S0_TRIALS);
     }
 
     #[test]

@@ -2,67 +2,17 @@
 //! paths of one run.
 //!
 //! **Extension point**: temper's own hops (the S1 epoch step learner → gripper-driver →
-//! simulator and back, the S0 per-stage breakdown) become new [`Transport`] variants. A variant
+//! simulator and back, the S0 trial and its stages) are [`Transport`] variants. A variant
 //! needs a [`Transport::name`], a line in [`crate::connect`] that builds its
-//! [`crate::RoundTrip`] (which may start `temper actor …` processes instead of a self peer),
-//! and entries in [`plan`]; the measuring loop, statistics, CSV, table and plot take it from
-//! there.
+//! [`crate::RoundTrip`] (which may start `temper actor …` processes instead of a self peer)
+//! and returns its rows ([`PathSpec::rows`]: one, or one per S0 stage), and entries in
+//! [`plan`]; the measuring loop, statistics, CSV, table and plot take it from there.
 
 use std::time::Duration;
 
 use crate::BenchError;
-
-/// How a receiver waits for the next message.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WaitMode {
-    /// Poll without ever blocking (burns a core per waiting process).
-    BusyPoll,
-    /// Poll for at most this long, then block (the runtime's `SpinBudget`).
-    SpinThenBlock(Duration),
-    /// Block at once: on an iceoryx2 WaitSet, or in a blocking socket read.
-    Blocking,
-}
-
-impl WaitMode {
-    /// A short label for tables: `busy-poll`, `spin 50 µs`, `blocking`.
-    pub fn label(&self) -> String {
-        match self {
-            Self::BusyPoll => "busy-poll".into(),
-            Self::SpinThenBlock(d) => format!("spin {} µs, then block", d.as_micros()),
-            Self::Blocking => "blocking".into(),
-        }
-    }
-
-    /// The spin budget in µs (0 unless spin-then-block), for the CSV.
-    pub fn spin_us(&self) -> u128 {
-        match self {
-            Self::SpinThenBlock(d) => d.as_micros(),
-            _ => 0,
-        }
-    }
-
-    /// The form a peer role carries: `busy`, `spin:<ns>`, `block`.
-    pub fn encode(&self) -> String {
-        match self {
-            Self::BusyPoll => "busy".into(),
-            Self::SpinThenBlock(d) => format!("spin:{}", d.as_nanos()),
-            Self::Blocking => "block".into(),
-        }
-    }
-
-    /// Parses [`WaitMode::encode`]'s form.
-    pub fn decode(s: &str) -> Result<Self, BenchError> {
-        match s {
-            "busy" => Ok(Self::BusyPoll),
-            "block" => Ok(Self::Blocking),
-            _ => s
-                .strip_prefix("spin:")
-                .and_then(|ns| ns.parse::<u64>().ok())
-                .map(|ns| Self::SpinThenBlock(Duration::from_nanos(ns)))
-                .ok_or_else(|| BenchError::Option(format!("unknown wait mode `{s}`"))),
-        }
-    }
-}
+pub use crate::s0_stages::S0Stage;
+pub use crate::wait_mode::WaitMode;
 
 /// How the bytes travel.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,6 +29,12 @@ pub enum Transport {
     /// temper's S1 epoch step: learner → gripper-driver → simulator and back, through
     /// temper_runtime channels, against `temper actor` processes.
     TemperS1,
+    /// iceoryx2 as [`Transport::Iceoryx2`], but the sender writes the header and the first
+    /// byte of each 4 KiB page only, and the receiver reads just those: the hand-off alone.
+    Iceoryx2Handoff,
+    /// One S0 trial through the rig's `temper actor` processes, or one stage of it
+    /// ([`S0Stage`]), from the message headers' timestamps.
+    TemperS0(S0Stage),
 }
 
 impl Transport {
@@ -90,6 +46,14 @@ impl Transport {
             Self::UnixSocket => "unix socket + bincode",
             Self::Udp => "udp loopback + bincode",
             Self::TemperS1 => "temper S1 step",
+            Self::Iceoryx2Handoff => "iceoryx2 hand-off",
+            Self::TemperS0(S0Stage::Trial) => "temper S0 trial",
+            Self::TemperS0(S0Stage::Scene) => "temper S0: scene (simulator)",
+            Self::TemperS0(S0Stage::Arm) => "temper S0: arm",
+            Self::TemperS0(S0Stage::Gripper) => "temper S0: gripper",
+            Self::TemperS0(S0Stage::Frame) => "temper S0: frame (camera)",
+            Self::TemperS0(S0Stage::Perception) => "temper S0: perception",
+            Self::TemperS0(S0Stage::Learner) => "temper S0: learner",
         }
     }
 
@@ -101,21 +65,36 @@ impl Transport {
             Self::UnixSocket => "uds",
             Self::Udp => "udp",
             Self::TemperS1 => "s1",
+            Self::Iceoryx2Handoff => "iox2-handoff",
+            Self::TemperS0(S0Stage::Trial) => "s0",
+            Self::TemperS0(S0Stage::Scene) => "s0-scene",
+            Self::TemperS0(S0Stage::Arm) => "s0-arm",
+            Self::TemperS0(S0Stage::Gripper) => "s0-gripper",
+            Self::TemperS0(S0Stage::Frame) => "s0-frame",
+            Self::TemperS0(S0Stage::Perception) => "s0-perception",
+            Self::TemperS0(S0Stage::Learner) => "s0-learner",
         }
     }
 
-    /// Parses [`Transport::code`]'s form.
-    pub fn from_code(s: &str) -> Result<Self, BenchError> {
+    /// Every transport.
+    pub fn all() -> impl Iterator<Item = Self> {
         [
             Self::InProcess,
             Self::Iceoryx2,
             Self::UnixSocket,
             Self::Udp,
             Self::TemperS1,
+            Self::Iceoryx2Handoff,
         ]
         .into_iter()
-        .find(|t| t.code() == s)
-        .ok_or_else(|| BenchError::Option(format!("unknown transport `{s}`")))
+        .chain(S0Stage::ALL.map(Self::TemperS0))
+    }
+
+    /// Parses [`Transport::code`]'s form.
+    pub fn from_code(s: &str) -> Result<Self, BenchError> {
+        Self::all()
+            .find(|t| t.code() == s)
+            .ok_or_else(|| BenchError::Option(format!("unknown transport `{s}`")))
     }
 
     /// The largest request this transport carries, bytes.
@@ -139,6 +118,8 @@ pub enum Group {
     Baseline,
     /// 64 B … 4 MB and a depth frame: loaned in place against copied through a socket.
     LargePayload,
+    /// One S0 trial through the rig's processes, and its stages.
+    S0Trial,
 }
 
 impl Group {
@@ -149,6 +130,7 @@ impl Group {
             Self::TemperHop => "temper hop",
             Self::Baseline => "baseline",
             Self::LargePayload => "large payload",
+            Self::S0Trial => "temper S0 trial",
         }
     }
 }
@@ -162,7 +144,8 @@ pub struct PathSpec {
     pub transport: Transport,
     /// How both ends wait.
     pub mode: WaitMode,
-    /// Request payload, bytes (the reply is [`crate::payload::REPLY_BYTES`]).
+    /// Request payload, bytes (the reply is [`crate::payload::REPLY_BYTES`]); 0 for an S0
+    /// trial, whose requests differ.
     pub size: usize,
     /// Timed round trips.
     pub samples: usize,
@@ -175,8 +158,29 @@ impl PathSpec {
             "{}, {}, {}",
             self.transport.name(),
             self.mode_label(),
-            size_label(self.size)
+            self.size_label()
         )
+    }
+
+    /// The payload's label; an S0 trial's is `per trial`.
+    pub fn size_label(&self) -> String {
+        match self.transport {
+            Transport::TemperS0(_) => "per trial".into(),
+            _ => size_label(self.size),
+        }
+    }
+
+    /// The rows measuring this path gives: one, or an S0 trial and each of its stages.
+    pub fn rows(&self) -> Vec<PathSpec> {
+        match self.transport {
+            Transport::TemperS0(_) => S0Stage::ALL
+                .map(|s| PathSpec {
+                    transport: Transport::TemperS0(s),
+                    ..self.clone()
+                })
+                .to_vec(),
+            _ => vec![self.clone()],
+        }
     }
 
     /// The wait mode's label; a function call waits for nothing (`none`).
@@ -222,6 +226,10 @@ pub struct Counts {
     pub small: usize,
     /// Timed round trips per large-payload path.
     pub large: usize,
+    /// Timed S0 trials per wait mode (and trials of each S0 throughput measurement).
+    pub trials: usize,
+    /// S1 epochs of each throughput measurement.
+    pub epochs: usize,
 }
 
 /// The paths of one run, in the order they are measured; temper's hops only `with_temper`
@@ -247,6 +255,15 @@ pub fn plan(counts: Counts, spin: Duration, with_temper: bool) -> Vec<PathSpec> 
                 ..small(Group::TemperHop, Transport::TemperS1, mode)
             });
         }
+        for mode in [WaitMode::BusyPoll, spin, WaitMode::Blocking] {
+            paths.push(PathSpec {
+                group: Group::S0Trial,
+                transport: Transport::TemperS0(S0Stage::Trial),
+                mode,
+                size: 0,
+                samples: counts.trials,
+            });
+        }
     }
     paths.extend([
         small(Group::Baseline, Transport::InProcess, WaitMode::BusyPoll),
@@ -257,6 +274,7 @@ pub fn plan(counts: Counts, spin: Duration, with_temper: bool) -> Vec<PathSpec> 
     ]);
     for transport in [
         Transport::Iceoryx2,
+        Transport::Iceoryx2Handoff,
         Transport::UnixSocket,
         Transport::InProcess,
     ] {
@@ -275,6 +293,16 @@ pub fn plan(counts: Counts, spin: Duration, with_temper: bool) -> Vec<PathSpec> 
             });
         }
     }
+    // The hand-off without the blocking wake-up: 64 B and the depth frame, both ends polling.
+    for size in [SMALL_BYTES, DEPTH_FRAME_BYTES] {
+        paths.push(PathSpec {
+            group: Group::LargePayload,
+            transport: Transport::Iceoryx2Handoff,
+            mode: WaitMode::BusyPoll,
+            size,
+            samples: counts.large,
+        });
+    }
     paths
 }
 
@@ -292,15 +320,10 @@ mod tests {
             assert_eq!(WaitMode::decode(&m.encode()).unwrap(), m);
         }
         assert!(WaitMode::decode("spin:x").is_err());
-        for t in [
-            Transport::InProcess,
-            Transport::Iceoryx2,
-            Transport::UnixSocket,
-            Transport::Udp,
-            Transport::TemperS1,
-        ] {
+        for t in Transport::all() {
             assert_eq!(Transport::from_code(t.code()).unwrap(), t);
         }
+        assert_eq!(Transport::all().count(), 6 + S0Stage::ALL.len());
         assert!(Transport::from_code("tcp").is_err());
     }
 
@@ -310,6 +333,8 @@ mod tests {
             Counts {
                 small: 100_000,
                 large: 10_000,
+                trials: 300,
+                epochs: 1000,
             },
             Duration::from_micros(50),
             false,
@@ -319,6 +344,8 @@ mod tests {
             Counts {
                 small: 100_000,
                 large: 10_000,
+                trials: 300,
+                epochs: 1000,
             },
             Duration::from_micros(50),
             true,
@@ -327,11 +354,19 @@ mod tests {
             with.iter().filter(|s| s.group == Group::TemperHop).count(),
             3
         );
+        let s0: Vec<_> = with.iter().filter(|s| s.group == Group::S0Trial).collect();
+        assert_eq!(s0.len(), 3, "one S0 trial path per wait mode");
+        assert!(s0.iter().all(|s| s.samples == 300 && s.rows().len() == 7));
+        assert!(p.iter().all(|s| s.group != Group::S0Trial));
         let floor: Vec<_> = p.iter().filter(|s| s.group == Group::Floor).collect();
         assert_eq!(floor.len(), 3);
         assert!(floor.iter().all(|s| s.samples == 100_000));
         for size in LARGE_SIZES {
-            for t in [Transport::Iceoryx2, Transport::UnixSocket] {
+            for t in [
+                Transport::Iceoryx2,
+                Transport::Iceoryx2Handoff,
+                Transport::UnixSocket,
+            ] {
                 assert!(p.iter().any(|s| s.transport == t && s.size == size));
             }
         }

@@ -31,6 +31,28 @@ pub fn expected_checksum(len: usize, seq: u64) -> u64 {
     len as u64 * u64::from(fill_byte(seq))
 }
 
+/// The page a hand-off touches once: 4 KiB, the x86-64 and aarch64 Linux base page.
+pub const PAGE_BYTES: usize = 4096;
+
+/// The offsets a hand-off writes and reads: the first byte of every page of a `len`-byte
+/// payload, so each page's first cache line moves between the cores and nothing else does.
+pub fn touched(len: usize) -> impl Iterator<Item = usize> {
+    (0..len).step_by(PAGE_BYTES)
+}
+
+/// The sum of the touched bytes only ([`touched`]): what a hand-off receiver reads.
+pub fn touched_checksum(buf: &[u8]) -> u64 {
+    touched(buf.len())
+        .filter_map(|i| buf.get(i))
+        .map(|&b| u64::from(b))
+        .sum()
+}
+
+/// The [`touched_checksum`] a receiver must report for a `len`-byte hand-off of `seq`.
+pub fn expected_touched_checksum(len: usize, seq: u64) -> u64 {
+    touched(len).count() as u64 * u64::from(fill_byte(seq))
+}
+
 /// Checks a reply's echoed seq and checksum; `Err` says what differs.
 pub fn verify(seq: u64, len: usize, got_seq: u64, got_checksum: u64) -> Result<(), String> {
     if got_seq != seq {
@@ -57,6 +79,27 @@ mod tests {
             assert_eq!(checksum(&buf), expected_checksum(len, seq));
             assert!(verify(seq, len, seq, checksum(&buf)).is_ok());
         }
+    }
+
+    #[test]
+    fn a_hand_off_touches_the_first_byte_of_every_page() {
+        assert_eq!(touched(1).collect::<Vec<_>>(), [0]);
+        assert_eq!(touched(PAGE_BYTES + 1).collect::<Vec<_>>(), [0, PAGE_BYTES]);
+        assert_eq!(touched(3_686_400).count(), 900);
+        let mut buf = vec![0u8; 3 * PAGE_BYTES];
+        for i in touched(buf.len()) {
+            buf[i] = fill_byte(9);
+        }
+        assert_eq!(
+            touched_checksum(&buf),
+            expected_touched_checksum(buf.len(), 9)
+        );
+        // A page whose byte was not written is caught.
+        buf[PAGE_BYTES] = 0;
+        assert_ne!(
+            touched_checksum(&buf),
+            expected_touched_checksum(buf.len(), 9)
+        );
     }
 
     #[test]

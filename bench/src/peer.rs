@@ -91,13 +91,15 @@ fn serve(spec: &str) -> Result<(), BenchError> {
     }
     let role = PeerRole::decode(spec)?;
     match role.transport {
-        Transport::Iceoryx2 => iox::serve(&role),
+        Transport::Iceoryx2 | Transport::Iceoryx2Handoff => iox::serve(&role),
         Transport::UnixSocket => socket::serve_unix(&role),
         Transport::Udp => socket::serve_udp(&role),
-        Transport::InProcess | Transport::TemperS1 => Err(BenchError::Option(format!(
-            "`{}` has no self peer process",
-            role.transport.name()
-        ))),
+        Transport::InProcess | Transport::TemperS1 | Transport::TemperS0(_) => {
+            Err(BenchError::Option(format!(
+                "`{}` has no self peer process",
+                role.transport.name()
+            )))
+        }
     }
 }
 

@@ -1,7 +1,8 @@
 //! The SVG plot of a run (plotters, SVG backend): latency percentiles per path.
 //!
-//! Left: every small-message path's (64 B; the S1 step's 32 B command) p50 … max, log scale. Right: the large payloads' p50 (solid) and
-//! p99 (dashed) against payload size, one colour per transport.
+//! Left: every small-message path's (64 B; the S1 step's 32 B command) p50 … max, log scale
+//! (the S0 trial's milliseconds are left to the table). Right: the large payloads' p50 (solid)
+//! and p99 (dashed) against payload size, one colour per transport and wait mode.
 
 use std::path::Path;
 use std::sync::Once;
@@ -11,7 +12,7 @@ use plotters::style::FontStyle;
 
 use crate::BenchError;
 use crate::measure::STAT_NAMES;
-use crate::path::{Group, Transport};
+use crate::path::{Group, Transport, WaitMode};
 use crate::report::{Report, Row};
 
 // The workspace's one bundled font (DejaVu Sans, free licence), so plotters needs no system
@@ -73,7 +74,12 @@ pub fn draw(report: &Report, path: &Path) -> Result<(), BenchError> {
     let small: Vec<&Row> = report
         .rows
         .iter()
-        .filter(|r| r.spec.group != Group::LargePayload)
+        .filter(|r| {
+            matches!(
+                r.spec.group,
+                Group::Floor | Group::TemperHop | Group::Baseline
+            )
+        })
         .collect();
     small_paths(&left, &small)?;
     let large: Vec<&Row> = report
@@ -187,15 +193,19 @@ fn large_payloads(
         })
         .draw()
         .map_err(plot_err)?;
-    let mut transports: Vec<Transport> = Vec::new();
+    // One line per transport and wait mode (the hand-off is drawn blocking and polled).
+    let mut lines: Vec<(Transport, WaitMode)> = Vec::new();
     for r in rows {
-        if !transports.contains(&r.spec.transport) {
-            transports.push(r.spec.transport);
+        if !lines.contains(&(r.spec.transport, r.spec.mode)) {
+            lines.push((r.spec.transport, r.spec.mode));
         }
     }
-    for (i, t) in transports.iter().enumerate() {
+    for (i, (t, m)) in lines.iter().enumerate() {
         let c = COLOURS[i % COLOURS.len()];
-        let mut mine: Vec<&&Row> = rows.iter().filter(|r| r.spec.transport == *t).collect();
+        let mut mine: Vec<&&Row> = rows
+            .iter()
+            .filter(|r| r.spec.transport == *t && r.spec.mode == *m)
+            .collect();
         mine.sort_by_key(|r| r.spec.size);
         let at = |f: fn(&Row) -> u64| -> Vec<(f64, f64)> {
             mine.iter().map(|r| (log2(r.spec.size), us(f(r)))).collect()

@@ -6,7 +6,8 @@ use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use crate::machine::Machine;
 use crate::measure::{STAT_NAMES, Summary};
-use crate::path::{Group, PathSpec, size_label};
+use crate::path::{Group, PathSpec};
+use crate::throughput::Throughput;
 
 /// One measured path and its distribution.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -28,11 +29,17 @@ pub struct Report {
     pub quick: bool,
     /// Untimed round trips before each path's samples.
     pub warmup: usize,
-    /// One row per path, in measuring order.
+    /// One row per path (per stage, for an S0 trial), in measuring order.
     pub rows: Vec<Row>,
+    /// The throughput measurements, in measuring order.
+    pub throughput: Vec<Throughput>,
     /// Wall time of the whole run.
     pub wall: Duration,
 }
+
+/// The throughput CSV's header line.
+pub const THROUGHPUT_CSV_HEADER: &str =
+    "work,through,count,wall_s,per_second,date,cpu,cores,kernel,pinned";
 
 /// The CSV's header line.
 pub const CSV_HEADER: &str = "group,path,transport,mode,spin_us,payload_bytes,samples,\
@@ -93,7 +100,60 @@ impl Report {
         out
     }
 
-    /// The markdown report: machine, method, and one table per group (µs).
+    /// One line per throughput measurement after [`THROUGHPUT_CSV_HEADER`].
+    pub fn throughput_csv(&self) -> String {
+        let m = &self.machine;
+        let pinned = m
+            .pinned
+            .map_or("no".to_string(), |(a, b)| format!("{a}+{b}"));
+        let mut out = format!("{THROUGHPUT_CSV_HEADER}\n");
+        for t in &self.throughput {
+            let _ = writeln!(
+                out,
+                "{},{},{},{:.6},{:.1},{},{},{},{},{}",
+                quote(t.spec.work.name()),
+                quote(&t.spec.through.label()),
+                t.spec.count,
+                t.wall.as_secs_f64(),
+                t.per_second(),
+                quote(&self.date),
+                quote(&m.cpu),
+                m.cores,
+                quote(&m.kernel),
+                pinned
+            );
+        }
+        out
+    }
+
+    fn throughput_markdown(&self, md: &mut String) {
+        if self.throughput.is_empty() {
+            return;
+        }
+        md.push_str(
+            "## Throughput\n\nBack to back, the clock over the whole loop (an S1 episode's \
+             `Open` resets and the learner's work between requests included). S1 in one \
+             process: the gripper driver's `GripperService` over the simulator's world \
+             (`serve_gripper_bus` on a `World`) as plain calls, the same bus messages, no \
+             transport. S0 in one process is not built yet.\n\n\
+             | work | through | count | wall s | per second |\n|---|---|---:|---:|---:|\n",
+        );
+        for t in &self.throughput {
+            let _ = writeln!(
+                md,
+                "| {} | {} | {} | {:.3} | {:.1} |",
+                t.spec.work.name(),
+                t.spec.through.label(),
+                t.spec.count,
+                t.wall.as_secs_f64(),
+                t.per_second()
+            );
+        }
+        md.push('\n');
+    }
+
+    /// The markdown report: machine, method, one table per group (µs), throughput, and the
+    /// issue's targets checked.
     pub fn markdown(&self) -> String {
         let mut md = String::from("# Control-loop latency\n\n");
         let _ = writeln!(md, "Run {}: {}.\n", self.date, self.machine);
@@ -120,9 +180,36 @@ impl Report {
                  one reaches its limit.\n\n",
             );
         }
+        if self
+            .rows
+            .iter()
+            .any(|r| r.spec.transport == crate::Transport::Iceoryx2Handoff)
+        {
+            md.push_str(
+                "iceoryx2 hand-off: the large payload loaned as above, but the sender writes \
+                 only the header and the first byte of each 4 KiB page, and the receiver reads \
+                 the header and those bytes: the cost of handing a buffer over, next to the \
+                 full write and read.\n\n",
+            );
+        }
+        if self.rows.iter().any(|r| r.spec.group == Group::S0Trial) {
+            md.push_str(
+                "temper S0 trial: one trial (present, before frame, reach, close, lift, \
+                 after-lift frame, open, home, and an after-release frame when lifted) from this \
+                 process as the learner (temper-learner's `ProcessTrialRig` and `run_trial`) \
+                 through `temper actor` simulator, camera (640×480), perception, arm-driver, \
+                 gripper-driver (Cyton) and grasp-planning processes; the rig's actors block, \
+                 the wait mode is the learner's. Stages are per-trial sums from the headers' \
+                 stamps: a device's from request sent to reply stamped, the camera's to the \
+                 depth frame's stamp, perception's from there to the percept's, the learner's \
+                 the rest (replies back and its own work). Far fewer samples than the other \
+                 paths (a trial takes tens of ms): no p99.9 claim.\n\n",
+            );
+        }
         for group in [
             Group::Floor,
             Group::TemperHop,
+            Group::S0Trial,
             Group::Baseline,
             Group::LargePayload,
         ] {
@@ -144,13 +231,15 @@ impl Report {
                     "| {} | {} | {} | {} | {} |",
                     r.spec.transport.name(),
                     r.spec.mode_label(),
-                    size_label(r.spec.size),
+                    r.spec.size_label(),
                     r.summary.samples,
                     v.join(" | ")
                 );
             }
             md.push('\n');
         }
+        self.throughput_markdown(&mut md);
+        md.push_str(&crate::targets::markdown(self));
         md
     }
 }
@@ -217,6 +306,14 @@ mod tests {
             quick: false,
             warmup: 10,
             rows: vec![Row { spec, summary }],
+            throughput: vec![crate::Throughput {
+                spec: crate::ThroughputSpec {
+                    work: crate::Work::S1Epochs,
+                    through: crate::Through::OneProcess,
+                    count: 1000,
+                },
+                wall: Duration::from_millis(500),
+            }],
             wall: Duration::from_secs(1),
         }
     }
@@ -240,6 +337,21 @@ mod tests {
         assert!(md.contains(
             "| iceoryx2 | spin 50 µs, then block | 64 B | 3 | 1.84 | 2.10 | 26.0 | 150 | 1143 |"
         ));
+    }
+
+    #[test]
+    fn throughput_has_its_own_csv_and_table_and_the_targets_follow() {
+        let r = report();
+        let csv = r.throughput_csv();
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines[0], THROUGHPUT_CSV_HEADER);
+        assert!(
+            lines[1].starts_with("S1 epochs,one process,1000,0.500000,2000.0,"),
+            "{csv}"
+        );
+        let md = r.markdown();
+        assert!(md.contains("| S1 epochs | one process | 1000 | 0.500 | 2000.0 |"));
+        assert!(md.contains("## Issue 5 targets"));
     }
 
     #[test]

@@ -12,7 +12,8 @@ use crate::measure::Summary;
 use crate::options::{Options, warmup};
 use crate::path::{PathSpec, Transport, plan};
 use crate::report::{Report, Row, utc_date};
-use crate::{BenchError, inprocess, iox, placement, plot, s1, socket};
+use crate::throughput::{self, ThroughputSpec};
+use crate::{BenchError, inprocess, iox, placement, plot, s0, s1, socket};
 
 /// What a path's measurement gets from the run.
 pub struct Context<'a> {
@@ -32,19 +33,29 @@ pub struct Context<'a> {
 
 /// Measures one path: **the extension point** where a new [`Transport`] gets its measuring
 /// function (open its ends, start its peers, then [`crate::measure::measure`] a
-/// [`crate::RoundTrip`]).
-pub fn connect(spec: &PathSpec, ctx: &Context) -> Result<Summary, BenchError> {
+/// [`crate::RoundTrip`]). Most paths give one row; an S0 trial gives one per stage
+/// ([`PathSpec::rows`]).
+pub fn connect(spec: &PathSpec, ctx: &Context) -> Result<Vec<Row>, BenchError> {
+    let one = |summary: Result<Summary, BenchError>| {
+        summary.map(|summary| {
+            vec![Row {
+                spec: spec.clone(),
+                summary,
+            }]
+        })
+    };
+    let temper = || {
+        ctx.temper.ok_or_else(|| {
+            BenchError::Option("temper's hops need the temper binary (--temper PATH)".into())
+        })
+    };
     match spec.transport {
-        Transport::InProcess => inprocess::measure_path(spec, ctx),
-        Transport::Iceoryx2 => iox::measure_path(spec, ctx),
-        Transport::UnixSocket => socket::measure_unix(spec, ctx),
-        Transport::Udp => socket::measure_udp(spec, ctx),
-        Transport::TemperS1 => {
-            let temper = ctx.temper.ok_or_else(|| {
-                BenchError::Option("temper's hops need the temper binary (--temper PATH)".into())
-            })?;
-            s1::measure_step(spec, ctx, temper)
-        }
+        Transport::InProcess => one(inprocess::measure_path(spec, ctx)),
+        Transport::Iceoryx2 | Transport::Iceoryx2Handoff => one(iox::measure_path(spec, ctx)),
+        Transport::UnixSocket => one(socket::measure_unix(spec, ctx)),
+        Transport::Udp => one(socket::measure_udp(spec, ctx)),
+        Transport::TemperS1 => one(s1::measure_step(spec, ctx, temper()?)),
+        Transport::TemperS0(_) => s0::measure_trial(spec, ctx, temper()?),
     }
 }
 
@@ -99,8 +110,20 @@ pub fn selected(options: &Options) -> Vec<PathSpec> {
         .collect()
 }
 
-/// Measures `paths` (progress on stderr) and returns the report.
-pub fn run_paths(paths: &[PathSpec], options: &Options) -> Result<Report, BenchError> {
+/// The throughput measurements `options` selects (none when a path filter is given).
+pub fn selected_throughput(options: &Options) -> Vec<ThroughputSpec> {
+    if options.filter.is_some() {
+        return Vec::new();
+    }
+    throughput::plan(options.counts(), options.spin, options.temper.is_some())
+}
+
+/// Measures `paths`, then the `throughputs` (progress on stderr), and returns the report.
+pub fn run_paths(
+    paths: &[PathSpec],
+    throughputs: &[ThroughputSpec],
+    options: &Options,
+) -> Result<Report, BenchError> {
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let date = utc_date(SystemTime::now());
     let start = Instant::now();
@@ -115,22 +138,34 @@ pub fn run_paths(paths: &[PathSpec], options: &Options) -> Result<Report, BenchE
     };
     let machine = Machine::probe(pinned);
     let scratch = Scratch::create()?;
+    let ctx = |index, samples| Context {
+        domain: &scratch.domain,
+        scratch: &scratch.dir,
+        peer_cpu: pinned.map(|p| p.1),
+        warmup: warmup(samples),
+        index,
+        temper: options.temper.as_deref(),
+    };
+    let total = paths.len() + throughputs.len();
     let mut rows = Vec::with_capacity(paths.len());
     for (index, spec) in paths.iter().enumerate() {
-        eprintln!("[{}/{}] {}", index + 1, paths.len(), spec.name());
-        let ctx = Context {
-            domain: &scratch.domain,
-            scratch: &scratch.dir,
-            peer_cpu: pinned.map(|p| p.1),
-            warmup: warmup(spec.samples),
-            index,
-            temper: options.temper.as_deref(),
-        };
-        let summary = connect(spec, &ctx)?;
-        rows.push(Row {
-            spec: spec.clone(),
-            summary,
-        });
+        eprintln!("[{}/{total}] {}", index + 1, spec.name());
+        rows.extend(connect(spec, &ctx(index, spec.samples))?);
+    }
+    let mut rates = Vec::with_capacity(throughputs.len());
+    for (j, spec) in throughputs.iter().enumerate() {
+        let index = paths.len() + j;
+        eprintln!(
+            "[{}/{total}] throughput: {}, {}",
+            index + 1,
+            spec.work.name(),
+            spec.through.label()
+        );
+        rates.push(throughput::measure(
+            spec,
+            &ctx(index, spec.count),
+            options.temper.as_deref(),
+        )?);
     }
     scratch.finish()?;
     Ok(Report {
@@ -139,13 +174,14 @@ pub fn run_paths(paths: &[PathSpec], options: &Options) -> Result<Report, BenchE
         quick: options.quick,
         warmup: warmup(usize::MAX),
         rows,
+        throughput: rates,
         wall: start.elapsed(),
     })
 }
 
-/// Measures the selected paths of the default plan.
+/// Measures the selected paths and throughputs of the default plan.
 pub fn run(options: &Options) -> Result<Report, BenchError> {
-    run_paths(&selected(options), options)
+    run_paths(&selected(options), &selected_throughput(options), options)
 }
 
 /// The files a run wrote.
@@ -157,6 +193,8 @@ pub struct Written {
     pub markdown: PathBuf,
     /// `latency.svg`.
     pub plot: PathBuf,
+    /// `throughput.csv`.
+    pub throughput: PathBuf,
 }
 
 /// Writes the CSV, the markdown table and the SVG plot into `dir`.
@@ -166,12 +204,14 @@ pub fn write(report: &Report, dir: &Path) -> Result<Written, BenchError> {
         csv: dir.join("latency.csv"),
         markdown: dir.join("latency.md"),
         plot: dir.join("latency.svg"),
+        throughput: dir.join("throughput.csv"),
     };
     let save = |p: &Path, text: String| {
         std::fs::write(p, text).map_err(BenchError::io(format!("writing {}", p.display())))
     };
     save(&w.csv, report.csv())?;
     save(&w.markdown, report.markdown())?;
+    save(&w.throughput, report.throughput_csv())?;
     plot::draw(report, &w.plot)?;
     Ok(w)
 }
@@ -198,10 +238,11 @@ pub fn main_with(
         Ok((report, w)) => {
             print!("{}", report.markdown());
             println!(
-                "written: {}, {}, {}",
+                "written: {}, {}, {}, {}",
                 w.csv.display(),
                 w.markdown.display(),
-                w.plot.display()
+                w.plot.display(),
+                w.throughput.display()
             );
             ExitCode::SUCCESS
         }

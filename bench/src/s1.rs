@@ -8,10 +8,12 @@
 //! blocking on its WaitSet and on the simulator's reply; the wait mode is the learner's
 //! [`SpinBudget`]. When a finger reaches its limit, an untimed `Open` resets the fingers, as
 //! the end of an S1 episode does, so every timed step moves.
+//!
+//! The same epochs in one process ([`crate::s1_inprocess`]) run the gripper driver's
+//! `GripperService` and the simulator's world through [`Epochs`] too.
 
 use std::path::Path;
-use std::process::{Child, Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use temper_protocol::Header;
 use temper_protocol::control::ActorKind;
@@ -23,66 +25,18 @@ use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
 use temper_runtime::shutdown::Shutdown;
 use temper_runtime::{Actor, ActorArgs};
 
+use crate::actor_process::ActorProcess;
 use crate::measure::{RoundTrip, Summary, measure};
 use crate::path::{PathSpec, WaitMode};
 use crate::{BenchError, Context};
 
 /// How long the rig's actors may take to start and serve.
-const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
-/// How long one step may take.
-const REPLY_TIMEOUT: Duration = Duration::from_secs(10);
-
-/// A `temper actor …` process; stopped with SIGTERM (then SIGKILL) and reaped when dropped.
-struct ActorProcess {
-    child: Child,
-}
-
-impl ActorProcess {
-    fn spawn(
-        temper: &Path,
-        kind: ActorKind,
-        domain: &str,
-        rig: &str,
-        config: Option<&str>,
-    ) -> Result<Self, BenchError> {
-        let mut cmd = Command::new(temper);
-        cmd.args(["actor", kind.name(), "--domain", domain, "--rig", rig])
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(Stdio::inherit());
-        if let Some(c) = config {
-            cmd.args(["--config", c]);
-        }
-        let child = cmd.spawn().map_err(BenchError::io(format!(
-            "starting {} actor {kind}",
-            temper.display()
-        )))?;
-        Ok(Self { child })
-    }
-}
-
-impl Drop for ActorProcess {
-    fn drop(&mut self) {
-        if let Ok(None) = self.child.try_wait() {
-            if let Ok(pid) = i32::try_from(self.child.id()) {
-                // SAFETY: kill(2) with our own child's pid and a signal number.
-                unsafe { libc::kill(pid, libc::SIGTERM) };
-            }
-            let start = Instant::now();
-            while let Ok(None) = self.child.try_wait() {
-                if start.elapsed() > Duration::from_secs(3) {
-                    let _ = self.child.kill();
-                    break;
-                }
-                std::thread::sleep(Duration::from_millis(5));
-            }
-        }
-        let _ = self.child.wait();
-    }
-}
+pub(crate) const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long one request may take.
+pub(crate) const REPLY_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// The learner's spin budget for a wait mode: busy-poll spins through the whole timeout.
-fn spin_budget(mode: WaitMode) -> SpinBudget {
+pub(crate) fn spin_budget(mode: WaitMode) -> SpinBudget {
     SpinBudget(match mode {
         WaitMode::BusyPoll => REPLY_TIMEOUT,
         WaitMode::SpinThenBlock(d) => d,
@@ -90,32 +44,38 @@ fn spin_budget(mode: WaitMode) -> SpinBudget {
     })
 }
 
-struct Step<'a> {
-    actor: &'a Actor,
-    tx: Sender<GripperCommandTopic>,
-    rx: Receiver<GripperStatusTopic>,
-    spin: SpinBudget,
+/// S1 epochs over any way of serving a gripper command (`serve`: the command in, its status
+/// out): one `Step` per round trip, an untimed `Open` before it when a finger reached its limit.
+pub struct Epochs<F> {
+    serve: F,
     needs_open: bool,
     name: String,
 }
 
-impl Step<'_> {
-    fn call(&self, seq: u64, op: GripperOp) -> Result<GripperStatus, BenchError> {
+impl<F: FnMut(GripperCommand) -> Result<GripperStatus, BenchError>> Epochs<F> {
+    /// Epochs through `serve`, named `name` in errors; the first one opens the fingers.
+    pub fn new(name: String, serve: F) -> Self {
+        Self {
+            serve,
+            needs_open: true,
+            name,
+        }
+    }
+
+    fn call(&mut self, seq: u64, op: GripperOp) -> Result<GripperStatus, BenchError> {
         let cmd = GripperCommand {
             header: Header::new(seq, 1),
             op: op as u32,
             action: FingerAction::CloseBoth as u32,
         };
-        self.tx.request(cmd)?;
-        let status = self
-            .rx
-            .recv_reply(self.actor, seq, REPLY_TIMEOUT, self.spin)?;
-        if status.outcome != GripperOutcome::Done as u32 {
+        let status = (self.serve)(cmd)?;
+        if status.header.seq != seq || status.outcome != GripperOutcome::Done as u32 {
             return Err(BenchError::Corrupt {
                 path: self.name.clone(),
                 seq,
                 detail: format!(
-                    "gripper outcome {} ({})",
+                    "gripper status of request {}: outcome {} ({})",
+                    status.header.seq,
                     status.outcome,
                     status.reason.as_str()
                 ),
@@ -125,7 +85,7 @@ impl Step<'_> {
     }
 }
 
-impl RoundTrip for Step<'_> {
+impl<F: FnMut(GripperCommand) -> Result<GripperStatus, BenchError>> RoundTrip for Epochs<F> {
     fn prepare(&mut self, seq: u64) -> Result<(), BenchError> {
         if self.needs_open {
             // Seqs of the resets are above every step's, so replies never mix.
@@ -142,8 +102,15 @@ impl RoundTrip for Step<'_> {
     }
 }
 
-/// Measures the S1 step against a simulator and a gripper driver started from `temper`.
-pub fn measure_step(spec: &PathSpec, ctx: &Context, temper: &Path) -> Result<Summary, BenchError> {
+/// Starts a simulator and a gripper driver from `temper` on rig `bench<ctx.index>`, connects
+/// as the learner spinning as `mode` says, and hands `f` the epochs through them.
+pub fn with_process_epochs<R>(
+    ctx: &Context,
+    temper: &Path,
+    mode: WaitMode,
+    name: String,
+    f: impl FnOnce(&mut dyn RoundTrip) -> Result<R, BenchError>,
+) -> Result<R, BenchError> {
     let rig = format!("bench{}", ctx.index);
     let domain = ctx.domain.prefix();
     let _sim = ActorProcess::spawn(
@@ -162,15 +129,19 @@ pub fn measure_step(spec: &PathSpec, ctx: &Context, temper: &Path) -> Result<Sum
     let tx = Sender::<GripperCommandTopic>::open(&actor, Role::Connect(CONNECT_TIMEOUT))?;
     let rx = Receiver::<GripperStatusTopic>::open(&actor, Role::Connect(CONNECT_TIMEOUT))?;
     tx.wait_for_receiver(&actor, CONNECT_TIMEOUT)?;
-    let mut step = Step {
-        actor: &actor,
-        tx,
-        rx,
-        spin: spin_budget(spec.mode),
-        needs_open: true,
-        name: spec.name(),
-    };
-    measure(&mut step, ctx.warmup, spec.samples)
+    let spin = spin_budget(mode);
+    let mut epochs = Epochs::new(name, |cmd: GripperCommand| {
+        tx.request(cmd)?;
+        Ok(rx.recv_reply(&actor, cmd.header.seq, REPLY_TIMEOUT, spin)?)
+    });
+    f(&mut epochs)
+}
+
+/// Measures the S1 step against a simulator and a gripper driver started from `temper`.
+pub fn measure_step(spec: &PathSpec, ctx: &Context, temper: &Path) -> Result<Summary, BenchError> {
+    with_process_epochs(ctx, temper, spec.mode, spec.name(), |rt| {
+        measure(rt, ctx.warmup, spec.samples)
+    })
 }
 
 #[cfg(test)]
@@ -184,5 +155,46 @@ mod tests {
         assert_eq!(spin_budget(WaitMode::SpinThenBlock(spin)), SpinBudget(spin));
         // Busy-poll: the spin outlasts any reply, so the learner never blocks.
         assert!(spin_budget(WaitMode::BusyPoll).0 >= REPLY_TIMEOUT);
+    }
+
+    fn done(header: Header) -> GripperStatus {
+        GripperStatus {
+            header,
+            outcome: GripperOutcome::Done as u32,
+            position: [0; 2],
+            load: [0; 2],
+            step: [0; 2],
+            closed: [0; 2],
+            clamped: [0; 2],
+            device_time_ns: 0,
+            reason: temper_protocol::Reason::default(),
+        }
+    }
+
+    #[test]
+    fn epochs_open_first_and_after_a_finger_reaches_its_limit() {
+        let mut ops = Vec::new();
+        let mut steps = 0;
+        let mut epochs = Epochs::new("test".into(), |cmd: GripperCommand| {
+            ops.push(cmd.op);
+            let mut status = done(cmd.header);
+            if cmd.op == GripperOp::Step as u32 {
+                steps += 1;
+                // The second step reaches the limit.
+                status.closed[0] = u8::from(steps == 2);
+            }
+            Ok(status)
+        });
+        crate::measure::measure(&mut epochs, 0, 3).unwrap();
+        let (open, step) = (GripperOp::Open as u32, GripperOp::Step as u32);
+        assert_eq!(ops, [open, step, step, open, step]);
+    }
+
+    #[test]
+    fn a_status_that_is_not_done_or_not_ours_fails_the_epoch() {
+        let mut epochs = Epochs::new("test".into(), |cmd: GripperCommand| {
+            Ok(done(Header::new(cmd.header.seq + 1, 1)))
+        });
+        assert!(epochs.prepare(1).is_err());
     }
 }

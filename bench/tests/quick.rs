@@ -28,7 +28,10 @@ fn check() -> Result<(), String> {
     let options = Options::parse(["--quick".to_string()], |_| None, out.clone(), None)
         .map_err(|e| e.to_string())?;
     let report = run(&options).map_err(|e| e.to_string())?;
-    let expected = temper_bench::run::selected(&options);
+    let expected: Vec<_> = temper_bench::run::selected(&options)
+        .iter()
+        .flat_map(|p| p.rows())
+        .collect();
     if report.rows.len() != expected.len() {
         return Err(format!(
             "{} paths measured, {} planned",
@@ -45,6 +48,17 @@ fn check() -> Result<(), String> {
                 row.spec.samples
             ));
         }
+    }
+    let throughput = temper_bench::run::selected_throughput(&options);
+    if report.throughput.len() != throughput.len() {
+        return Err(format!(
+            "{} throughputs measured, {} planned",
+            report.throughput.len(),
+            throughput.len()
+        ));
+    }
+    if let Some(t) = report.throughput.iter().find(|t| t.wall.is_zero()) {
+        return Err(format!("throughput {:?} took no time", t.spec));
     }
     let prefix = format!("temper_{}_bench_", std::process::id());
     let left: Vec<String> = std::fs::read_dir("/dev/shm")
