@@ -221,10 +221,30 @@ pub struct RigSpec {
     /// Sleep for the simulated durations (the timing model) instead of running at full speed.
     #[serde(default)]
     pub realtime: bool,
+    /// The S1 timing model's pace: simulated finger steps and arm moves take this many times
+    /// their SPEC durations (0.25: four times as fast). With `realtime`, the wall clock too.
+    #[serde(default = "one")]
+    pub timing_scale: f64,
+    /// How a sim rig's gripper driver reaches its servos: `"sim"` (the simulator's message
+    /// bus) or `"emulated-dynamixel"` (its Dynamixel backend, byte for byte over the
+    /// simulator's emulated servo bus on a pseudo-terminal, as it would drive a real gripper).
+    #[serde(default)]
+    pub servo_bus: ServoBusKind,
     /// A fault to rehearse on this sim rig: `"lens-cap"` (its depth camera sees nothing, so
     /// its self-test fails and it is quarantined).
     #[serde(default)]
     pub fault: Option<RigFault>,
+}
+
+/// How a sim rig's gripper driver reaches its servos.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ServoBusKind {
+    /// The simulator's servo-bus messages over iceoryx2 (the driver's `sim` backend).
+    #[default]
+    Sim,
+    /// The driver's Dynamixel backend over the simulator's emulated bus (a pseudo-terminal).
+    EmulatedDynamixel,
 }
 
 /// Faults a sim rig can rehearse.
@@ -233,6 +253,10 @@ pub struct RigSpec {
 pub enum RigFault {
     /// The depth camera's frames have no returns, as with its lens cap on.
     LensCap,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 fn default_cycle_s() -> f64 {
@@ -454,6 +478,19 @@ impl Experiment {
                 return Err(format!(
                     "rig {:?}: `kind = \"real\"` needs the Dynamixel backends (issue 6); use \"sim\"",
                     rig.id
+                ));
+            }
+            if rig.servo_bus == ServoBusKind::EmulatedDynamixel && rig.realtime {
+                return Err(format!(
+                    "rig {:?}: `servo_bus = \"emulated-dynamixel\"` needs `realtime = false` (the \
+                     emulated servos answer at once)",
+                    rig.id
+                ));
+            }
+            if !(rig.timing_scale > 0.0 && rig.timing_scale.is_finite()) {
+                return Err(format!(
+                    "rig {:?}: `timing_scale` = {} must be a positive number",
+                    rig.id, rig.timing_scale
                 ));
             }
             if !(rig.smart_camera_cycle_s > 0.0 && rig.smart_camera_cycle_s.is_finite()) {

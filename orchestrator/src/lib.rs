@@ -29,6 +29,7 @@ pub mod runs;
 pub mod s0_plots;
 pub mod s0_report;
 pub mod s0_summary;
+pub mod servo_bus;
 pub mod stats;
 pub mod status;
 pub mod summary;

@@ -18,7 +18,9 @@ use tokio::signal::unix::{SignalKind, signal};
 
 use crate::control_plane::Inbound;
 use crate::deployment::{Io, Outcome, RunState, Stage, journal_record, learner_config, rig_actors};
-use crate::experiment::{Experiment, ExperimentKind, GraspabilitySettings, Restart, RigSpec};
+use crate::experiment::{
+    Experiment, ExperimentKind, GraspabilitySettings, Restart, RigSpec, ServoBusKind,
+};
 use crate::graspability::PairSourceSetting;
 use crate::journal::{Event, Journal};
 use crate::lease::{Grant, Leases};
@@ -26,6 +28,7 @@ use crate::processes::{Proc, Processes, Purpose, describe_status};
 use crate::progress::Progress;
 use crate::rig_pool::{Fault, RigPool, RigState, wait_dead};
 use crate::runs::Planned;
+use crate::servo_bus::EmulatedBus;
 
 /// How long a cleanly exited learner's `Finished` report may lag behind its exit.
 const EXIT_GRACE: Duration = Duration::from_secs(5);
@@ -159,8 +162,23 @@ impl Supervisor<'_> {
     /// Starts the actors of `rig` serving as `instance` (see [`RigPool::instance`]); returns
     /// their process-table ids.
     fn spawn_rig(&mut self, rig: &RigSpec, instance: &str) -> anyhow::Result<Vec<usize>> {
+        let bus = match rig.servo_bus {
+            ServoBusKind::Sim => None,
+            ServoBusKind::EmulatedDynamixel => {
+                Some(EmulatedBus::new(self.stage.out, instance, self.stage.kind)?)
+            }
+        };
         let mut ids = Vec::new();
+        // The simulator comes first: an emulated bus's driver needs the terminal it opens.
         for (kind, config) in rig_actors(self.exp, self.stage.kind, rig, self.stage.out)? {
+            let config = match (&bus, kind) {
+                (Some(b), ActorKind::Simulator) => b.simulator_config(&config)?,
+                (Some(b), ActorKind::GripperDriver) => {
+                    let wait = Duration::from_secs_f64(self.exp.timeouts.connect_s);
+                    b.gripper_config(&config, &b.wait_for_port(wait)?)?
+                }
+                _ => config,
+            };
             let p = self
                 .procs
                 .spawn(kind, instance, &config, Purpose::Rig(rig.id.clone()))?;
