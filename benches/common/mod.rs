@@ -1,5 +1,8 @@
 //! What the benchmarks share: the machine they ran on and nearest-rank percentiles.
 
+// Not every benchmark uses every helper.
+#![allow(dead_code)]
+
 use std::time::Duration;
 
 /// The q-quantile of sorted samples by nearest rank: the smallest sample with at least q·n

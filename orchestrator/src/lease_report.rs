@@ -100,12 +100,17 @@ pub fn section(exp: &Experiment, events: &[Event]) -> String {
             ExperimentKind::Graspability => "S0 trials",
             ExperimentKind::Coin => "S1 episodes",
         };
+        let how = if l.quantum_trials == 0 && l.quantum_s == 0.0 {
+            "leases last whole runs, first come first served; set `[leases] quantum_trials` \
+             for turns"
+        } else {
+            "with a lease quantum, equal learners take turns"
+        };
         if let Some((j, n)) = fairness_at_first_finish(exp, events, kind) {
             let _ = writeln!(
                 md,
                 "Jain's fairness index of {name} served per learner when the first of its {n} \
-                 learners finished: **{j:.3}** (1 is an equal share; with a lease quantum, equal \
-                 learners take turns).\n"
+                 learners finished: **{j:.3}** (1 is an equal share; {how}).\n"
             );
         }
     }

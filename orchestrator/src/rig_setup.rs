@@ -157,6 +157,9 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
         realtime: rig.realtime,
         ..Default::default()
     };
+    // The timing model's pace: every simulated duration (finger steps, arm moves) × the scale.
+    sim.gripper.seconds_per_step *= rig.timing_scale;
+    sim.arm.speed_m_s /= rig.timing_scale;
     sim.smart_camera.bind = smart_camera.to_string();
     sim.smart_camera.cycle_s = rig.smart_camera_cycle_s;
     sim.smart_camera.mode = rig.smart_camera_mode;
