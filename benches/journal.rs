@@ -18,7 +18,7 @@ use temper_protocol::s0_record::{Decision, TrialRecord};
 
 mod common;
 
-use common::{Machine, nearest_rank};
+use common::nearest_rank;
 
 const RECORDS: usize = 100_000;
 const SYNCED_EACH: usize = 2_000;
@@ -96,7 +96,7 @@ fn journal_loop(
 }
 
 fn main() -> Result<(), Box<dyn Error>> {
-    let machine = Machine::probe();
+    let machine = common::machine();
     let scratch = std::env::temp_dir().join(format!("temper-bench-journal-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&scratch);
 

@@ -34,8 +34,6 @@ use temper_runtime::{Actor, ActorArgs, Domain};
 
 mod common;
 
-use common::Machine;
-
 type Res<T> = Result<T, Box<dyn Error>>;
 
 const TEMPER: &str = env!("CARGO_BIN_EXE_temper");
@@ -399,7 +397,7 @@ fn learners(count: usize) -> Res<Learners> {
 }
 
 fn main() -> Res<()> {
-    let machine = Machine::probe();
+    let machine = common::machine();
     let runs = match std::env::var("TEMPER_BENCH_RUNS") {
         Ok(v) => v.parse()?,
         Err(_) if quick() => 200,

@@ -317,7 +317,7 @@ fn write_csv(path: &std::path::Path, rows: &[Row], m: &Machine) -> BenchResult<(
 fn main() -> BenchResult<()> {
     // `cargo bench` passes `--bench` (and any filter); this harness measures everything.
     let start = Instant::now();
-    let machine = Machine::probe();
+    let machine = common::machine();
     let bodies = Bodies::new()?;
     let camera = DepthCamera::rig();
     let mut rows = Vec::new();
