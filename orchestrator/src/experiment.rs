@@ -567,6 +567,35 @@ mod tests {
     const MINIMAL: &str = "name = \"t\"\nkind = \"coin\"\nseed = 1\n[coin]\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n";
 
     #[test]
+    fn lease_and_supervision_settings_are_checked_by_name() {
+        let with = |extra: &str| err(&format!("{MINIMAL}{extra}"));
+        assert!(
+            with("[supervision]\nactors = { cammera = \"always\" }\n")
+                .contains("[supervision.actors] `cammera` is not an actor kind; one of: simulator"),
+        );
+        assert!(with("[supervision]\nstartup_s = 0.0\n").contains("`startup_s` = 0"));
+        assert!(with("[supervision]\nrestart_window_s = -1.0\n").contains("`restart_window_s`"));
+        assert!(with("[leases]\nquantum_s = -2.0\n").contains("[leases] `quantum_s` = -2"));
+        assert!(with("[leases]\nquantum = 5\n").contains("unknown field `quantum`"));
+        let emulated_realtime = MINIMAL.replace(
+            "kind = \"sim\"\n",
+            "kind = \"sim\"\nservo_bus = \"emulated-dynamixel\"\nrealtime = true\n",
+        );
+        assert!(err(&emulated_realtime).contains("needs `realtime = false`"));
+        let ok = Experiment::parse(
+            &format!(
+                "{MINIMAL}[leases]\nquantum_trials = 5\n[supervision]\nrestart = \"always\"\n\
+                 actors = {{ learner = \"never\" }}\n"
+            ),
+            "t",
+        )
+        .unwrap();
+        assert_eq!(ok.leases.quantum_trials, 5);
+        assert_eq!(ok.supervision.policy(ActorKind::Camera), Restart::Always);
+        assert_eq!(ok.supervision.policy(ActorKind::Learner), Restart::Never);
+    }
+
+    #[test]
     fn the_embedded_default_runs_both_papers() {
         let e = Experiment::default_experiment();
         assert_eq!(

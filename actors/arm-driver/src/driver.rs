@@ -54,7 +54,8 @@ impl<B: ArmBackend> Driver<B> {
         let target = match self.planner.plan_wire(goal.motion, goal.target_mm) {
             Ok(t) => t,
             Err(e) => {
-                tracing::warn!("arm goal {} refused: {e}", h.seq);
+                // Refusing is the envelope doing its job; the reason goes back to the requester.
+                tracing::info!("arm goal {} refused: {e}", h.seq);
                 status.outcome = ArmOutcome::Refused as u32;
                 status.reason = Reason::new(&e.to_string());
                 return status;

@@ -20,7 +20,9 @@ pub(crate) fn reason_text(reason: &Reason) -> String {
 
 fn declined(device: Device, verdict: Verdict, reason: &Reason) -> RigError {
     let reason = reason_text(reason);
-    tracing::warn!("{device} {verdict}: {reason}");
+    // The caller decides what a refusal means (a self-test asks for one on purpose); a fault
+    // that ends the episode is reported there.
+    tracing::info!("{device} {verdict}: {reason}");
     RigError::Peer {
         device,
         verdict,
