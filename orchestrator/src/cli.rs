@@ -78,6 +78,11 @@ enum Command {
     },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
+    /// Check a rig's Dynamixel bus before an experiment.
+    Rig {
+        #[command(subcommand)]
+        action: RigAction,
+    },
     /// Print the embedded default experiment file, or the built-in experiment NAME
     /// (`papers`, `impulsiveness-sweep`).
     DefaultExperiment {
@@ -102,6 +107,22 @@ enum Command {
         /// Speak another protocol version, as a build of other sources would (interop tests).
         #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
         as_protocol_version: u32,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+enum RigAction {
+    /// Ping every servo, read its position and load, switch the torque on, move each servo a
+    /// few degrees within its limits and back, switch the torque off; print one line per check
+    /// and PASS or FAIL (exit status 1).
+    Check {
+        /// The rig's bus file (TOML): `[bus]` port, baud, protocol; `[[servos]]` id, name,
+        /// limits = [min, max] in counts; optional move_counts, tolerance_counts,
+        /// move_timeout_s.
+        rig: PathBuf,
+        /// Use this port instead of the file's (e.g. an emulated bus's /dev/pts/N).
+        #[arg(long)]
+        port: Option<String>,
     },
 }
 
@@ -301,6 +322,24 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             let n = deployment::clean_stale_domains();
             println!("removed {n} leftover iceoryx2 file(s) of crashed runs");
             Ok(ExitCode::SUCCESS)
+        }
+        Command::Rig {
+            action: RigAction::Check { rig, port },
+        } => {
+            let text = std::fs::read_to_string(&rig)
+                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", rig.display()))?;
+            let mut cfg: crate::rig_check::BusCheckConfig =
+                toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", rig.display()))?;
+            if let Some(p) = port {
+                cfg.bus.port = p;
+            }
+            let report = crate::rig_check::check(&cfg);
+            print!("{}", report.render());
+            Ok(if report.passed() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Command::Status { dir } => {
             print!("{}", crate::status::status(&dir)?);

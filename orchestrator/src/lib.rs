@@ -23,6 +23,7 @@ pub mod processes;
 pub(crate) mod progress;
 pub mod report;
 pub mod resume;
+pub mod rig_check;
 pub mod rig_pool;
 pub mod rig_setup;
 pub mod runs;

@@ -163,6 +163,12 @@ impl BusClient {
         self.sync_write(ids, addr, &data)
     }
 
+    /// Reads servo `id`'s torque enable back (a SYNC_WRITE of it has no reply to trust).
+    pub fn read_torque(&mut self, id: u8) -> Result<bool, BusFault> {
+        let addr = self.cfg.addresses.torque_enable;
+        Ok(self.read(id, addr, 1)?.first().is_some_and(|b| *b != 0))
+    }
+
     /// The device's clock, ns: the clock register of servo `id` when configured (the
     /// emulator's simulated time), else the host's monotonic time since this client opened.
     pub fn device_time_ns(&mut self, id: u8) -> Result<u64, BusFault> {

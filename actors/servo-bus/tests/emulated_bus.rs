@@ -87,8 +87,17 @@ fn ping_read_write_and_sync_write_on_both_protocols() {
         // Wait for the sync-write (no reply) to be served: the next read is behind it.
         assert!(c.read_state(1).is_ok());
         assert_eq!(bus.device().and_then(|d| d.torque(2)), Some(false));
-        // The emulator's clock: the ideal servos count 1 ms per move (two so far).
-        assert_eq!(c.device_time_ns(1), Ok(2_000_000));
+        assert_eq!(c.read_torque(2), Ok(false), "{p:?}");
+        assert_eq!(c.read_torque(1), Ok(false), "{p:?}");
+        c.write_goal(1, 2000)
+            .unwrap_or_else(|e| panic!("{p:?}: {e}"));
+        assert_eq!(
+            c.read_torque(1),
+            Ok(true),
+            "{p:?}: a goal switches the torque on"
+        );
+        // The emulator's clock: the ideal servos count 1 ms per move (three so far).
+        assert_eq!(c.device_time_ns(1), Ok(3_000_000));
         let settled = c
             .move_and_settle(&[1, 2], &[1800, 1700], Duration::ZERO)
             .unwrap_or_default();
