@@ -9,7 +9,7 @@ use temper_runtime::frame_channel::FrameSender;
 use temper_runtime::{Actor, ActorArgs, Flow, Receiver, Sender};
 
 use crate::config::Config;
-use crate::depth_sim::SimDepth;
+use crate::depth_source::DepthSource;
 use crate::detection::detection;
 use crate::link::SmartCameraLink;
 
@@ -28,11 +28,10 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     );
     let rx = Receiver::<CoinRequestTopic>::open(&actor, Role::Serve)?;
     let tx = Sender::<CoinDetectionTopic>::open(&actor, Role::Serve)?;
-    // S0: depth frames on request, rendered from the simulator's world.
+    // S0: depth frames on request, rendered from the simulator's world or replayed from PCD.
     let frame_rx = Receiver::<FrameRequestTopic>::open(&actor, Role::Serve)?;
-    let mut depth = match &cfg.depth {
-        Some(d) => {
-            let source = SimDepth::connect(&actor, d)?;
+    let mut depth = match DepthSource::open(&actor, &cfg)? {
+        Some(source) => {
             let frames = FrameSender::open(&actor, source.points())?;
             Some((source, frames))
         }

@@ -14,9 +14,12 @@ use crate::receiver::AllowList;
 pub struct Config {
     /// The S1 smart-camera UDP source.
     pub udp: UdpConfig,
-    /// The S0 depth source: rendered from the simulator's world (a sim rig); `None` = no depth
-    /// frames.
+    /// The S0 depth source rendered from the simulator's world (a sim rig); `None` = not this
+    /// source.
     pub depth: Option<crate::depth_sim::DepthConfig>,
+    /// The S0 depth source replayed from PCD files; `None` = not this source. At most one of
+    /// `depth` and `pcd` is set; neither = no depth frames.
+    pub pcd: Option<crate::replay_config::PcdReplayConfig>,
 }
 
 /// The S1 smart-camera link (SPEC §4 "Smart camera (UDP)"); every field is an \[I\] value.

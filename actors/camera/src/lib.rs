@@ -1,5 +1,19 @@
-//! temper-camera: the camera actor. Today it is the S1 smart-camera UDP source (SPEC §4);
-//! depth frames (sim renderer, PCD replay) come later.
+//! temper-camera: the camera actor of a rig. It serves two things:
+//!
+//! - **coin readings** (S1) from the smart-camera UDP source (SPEC §4), below;
+//! - **depth frames** (S0) on request ([`temper_protocol::frame::FrameRequestTopic`]), as
+//!   organized `[f32; 3]` clouds on the zero-copy frame service, from one of two sources
+//!   ([`depth_source`]): `depth`, rendered from the simulator's world ([`depth_sim`], a sim
+//!   rig), or `pcd`, replayed from recorded PCD files ([`replay`], see "PCD replay" below).
+//!   Perception and planning cannot tell the two apart, except by the frames' content.
+//!
+//! # Dependencies
+//! - `temper-protocol`, `temper-runtime`: the messages and the actor harness (IPC).
+//! - `temper-simulator`: the sim source's world model and renderer (the one sharing DESIGN.md
+//!   allows), and the S0 camera mount used as the replay's default pose.
+//! - `temper-pcd`: PCL's PCD reader for the replay, the same one perception uses.
+//! - `serde`/`serde_json`: the typed JSON configuration; `thiserror` in the library, `anyhow`
+//!   in [`run`]; `tracing` for logs.
 //!
 //! # The smart-camera datagram
 //!
@@ -40,17 +54,96 @@
 //!
 //! `bind` port 0 picks a free port (logged at info on start); a passive camera needs a fixed
 //! port, since the smart camera must know where to push.
+//!
+//! # PCD replay
+//!
+//! The `pcd` source answers each frame request with the next recorded cloud, so perception and
+//! planning run on clouds from a real Xtion or RealSense with no camera driver attached:
+//!
+//! ```json
+//! { "pcd": {
+//!     "dir": "/data/rig1/session3",
+//!     "files": [],
+//!     "loop": true,
+//!     "fps": 30.0,
+//!     "width": 640, "height": 480,
+//!     "intrinsics": [575.8157, 575.8157, 314.5, 235.5],
+//!     "camera_pose": [0.30, -0.85, 0.55, -0.8723, 0.0, 0.0, 0.4889]
+//! } }
+//! ```
+//!
+//! | field | default | meaning |
+//! |---|---|---|
+//! | `files` | `[]` | the files, played in this order |
+//! | `dir` | none | or a folder: its `*.pcd` files (any case) in name (byte) order, listed once at start |
+//! | `loop` | `true` | after the last file start again; `false`: later requests are refused with "replay is over" |
+//! | `fps` | `30` | frames per second (SPEC §1: the Xtion's 30 fps), at most 1000; `0` = as fast as asked |
+//! | `width`, `height` | 640, 480 | the image: every file must be an organized cloud of exactly this size |
+//! | `intrinsics` | Xtion scaled | `[fx, fy, cx, cy]` in px (SPEC §1 Xtion at 640×480, scaled to the image), copied into each frame header |
+//! | `camera_pose` | the S0 mount | optical frame → world (robot base) as `[tx, ty, tz, qx, qy, qz, qw]`, m; the quaternion is normalised (its norm must be within 10⁻³ of 1) |
+//!
+//! Exactly one of `files` and `dir` is given; relative paths resolve against the camera
+//! process's working directory, so prefer absolute ones. `depth` and `pcd` cannot both be set.
+//! A PCD file carries only a VIEWPOINT, which the replay ignores: the header's intrinsics and
+//! pose come from the configuration. Use the values of the camera that recorded the clouds and
+//! its hand-eye calibration (most tools print translation then quaternion x y z w, this order);
+//! the grasp planner turns the cloud into world coordinates with `camera_pose`.
+//!
+//! **Pacing** ([`pacing`]): at `fps > 0` frames go out on a grid of ticks `k / fps` s after the
+//! source started, one frame per tick, a request waiting for the next free tick (at most one
+//! period, a burst is spread out); `device_time_ns` in the header is the tick's time. At
+//! `fps = 0` each request is answered as soon as its file is read. Keep `1 / fps` well below
+//! the requesters' reply timeouts.
+//!
+//! **What a file must be**: PCD v0.7, ascii, binary or binary_compressed, with float x y z
+//! (other fields such as rgb/rgba are skipped), organized (`WIDTH × HEIGHT` = the image, so an
+//! unorganized `HEIGHT 1` cloud is refused), in metres in the camera *optical* frame (z
+//! forward, x right, y down), NaN for pixels without a return. A file that cannot be read, is
+//! truncated or malformed, has another size, or has no valid point is refused with an error
+//! naming the file and the problem ([`replay::ReplayError`]): the request gets no frame (the
+//! requester times out), the camera logs a warning and the next request gets the next file.
+//! A configuration error (a missing folder, an empty list, a bad pose) stops the camera at
+//! start with the field named.
+//!
+//! # Recording clouds to replay
+//!
+//! - **From a temper rig** (sim or real, any depth source): with the rig's actors running,
+//!   `temper capture --domain D --rig rig0 --pcd /data/rec/0001.pcd` writes one frame
+//!   (binary_compressed by default, `--encoding ascii|binary` otherwise; `--present cube`
+//!   first puts an object on a sim rig). Number the files with zero padding so name order is
+//!   capture order.
+//! - **With PCL** and an OpenNI camera (Xtion, Kinect): PCL's `pcl_openni_pcd_recorder` app
+//!   writes the grabber's organized 640×480 `PointXYZRGBA` clouds, in metres in the optical
+//!   frame, one file per frame named by its time: they replay as they are. Any program that
+//!   calls `pcl::io::savePCDFile` on an organized cloud from a PCL grabber works the same.
+//! - **From ROS** (a RealSense driver publishing an ordered point cloud, or openni2_launch):
+//!   `rosrun pcl_ros pointcloud_to_pcd input:=/camera/depth/color/points` writes one file per
+//!   message named by its time stamp. Check the cloud is organized and its `frame_id` is an
+//!   optical frame, and set `width`, `height` and `intrinsics` to the stream's (e.g. 848×480
+//!   for a D435 at its native depth resolution).
+//!
+//! `temper perceive FILE.pcd` checks a recording reads and shows a table and objects before a
+//! replay. To replay, give the rig's camera the `pcd` section (by hand:
+//! `temper actor camera --domain D --rig rig0 --config '{"pcd":{"dir":"/data/rec"}}'`).
 
 #![warn(missing_docs)]
 
 pub mod actor;
 pub mod board;
 pub mod config;
+pub mod depth_pcd;
 pub mod depth_sim;
+pub mod depth_source;
 pub mod detection;
 pub mod link;
+pub mod pacing;
+pub mod playlist;
 pub mod receiver;
+pub mod replay;
+pub mod replay_config;
 
 pub use actor::run;
 pub use config::{Config, Mode, UdpConfig, UdpSettings};
 pub use link::{NoAnswer, SmartCameraLink};
+pub use replay::{Replay, ReplayError, ReplayFrame, load_frame};
+pub use replay_config::{PcdReplayConfig, ReplaySettings};

@@ -17,8 +17,9 @@
 //! defaults; [`describe()`] prints a scene for the CLI.
 //!
 //! # Files
-//! [`pcd`] reads and writes PCL's PCD v0.7 (ascii, binary, binary_compressed) with our own
-//! [`lzf`] codec.
+//! [`pcd`] reads and writes PCL's PCD v0.7 (ascii, binary, binary_compressed) with its own
+//! [`lzf`] codec: both are the `temper-pcd` crate, re-exported here, which the camera's PCD
+//! replay source uses too.
 
 #![warn(missing_docs)]
 
@@ -29,9 +30,9 @@ pub mod config;
 pub mod describe;
 pub mod edges;
 pub mod error;
-pub mod lzf;
+pub use temper_pcd::lzf;
 mod pca;
-pub mod pcd;
+pub use temper_pcd::format as pcd;
 pub mod ransac;
 pub mod scene;
 #[cfg(test)]

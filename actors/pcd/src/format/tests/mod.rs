@@ -7,6 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use super::*;
 
 mod formats;
+mod fuzz;
 mod malformed;
 
 pub(super) const ENCODINGS: [DataEncoding; 3] = [
