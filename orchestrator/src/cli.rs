@@ -78,6 +78,13 @@ enum Command {
     },
     /// Remove the shared-memory leftovers of crashed runs (every `temper run` does this first).
     Cleanup,
+    /// Measure this machine's control-loop latency (the `cargo bench --bench latency` report):
+    /// `temper bench [--quick] [--pin] [--out DIR] [--spin-us N] [PATH-FILTER]`.
+    Bench {
+        /// The benchmark's options, passed on.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Check a rig's Dynamixel bus before an experiment.
     Rig {
         #[command(subcommand)]
@@ -340,6 +347,14 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             } else {
                 ExitCode::FAILURE
             })
+        }
+        Command::Bench { args } => {
+            let temper = std::env::current_exe()?;
+            Ok(temper_bench::main_with(
+                args,
+                PathBuf::from("results/bench-latency"),
+                Some(temper),
+            ))
         }
         Command::Status { dir } => {
             print!("{}", crate::status::status(&dir)?);
