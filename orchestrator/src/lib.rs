@@ -1,10 +1,15 @@
 //! temper-orchestrator: the `temper` command, and the control plane of a deployment.
 //!
-//! It reads an experiment file, starts every rig's actor processes and one learner process per
-//! learning run (first-come on the rig pool), supervises them (a child that dies fails the run
-//! with its exit status, never a hang), journals every episode record into an append-only
-//! `journal.jsonl`, and turns the journal into `summary.csv`, SVG figures and `report.md`.
-//! The control loop itself runs between each learner and its rig, without the orchestrator.
+//! It reads an experiment file, starts every rig's actor processes, tests each rig, leases the
+//! rigs to the runs' learners (fairly, exclusively; a learner process per lease, going on from
+//! its run's checkpoint), supervises every process (a fault aborts the attempt, restarts or
+//! quarantines the rig, and the run goes on elsewhere; never a hang), journals every record into
+//! an append-only `journal.jsonl`, and turns the journal into `summary.csv`, SVG figures and
+//! `report.md`. The control loop itself runs between each learner and its rig, without the
+//! orchestrator.
+//!
+//! Dependencies beyond the workspace's common set: **indicatif** for the progress display,
+//! **temper-servo-bus** for `temper rig check`, **temper-bench** for `temper bench`.
 
 #![warn(missing_docs)]
 
