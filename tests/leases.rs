@@ -263,3 +263,38 @@ fn a_rig_that_fails_its_self_test_is_quarantined_and_the_experiment_finishes_on_
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_lease_past_its_deadline_is_revoked_and_its_attempt_aborted() {
+    let dir = scratch("deadline");
+    // Episodes of about 3 s (realtime, the timing model at a fifth) against a 1 s deadline:
+    // every lease is revoked with its episode in flight, until the run has used its attempts.
+    let text = "name = \"deadline\"\nkind = \"coin\"\nseed = 5\n\n[coin]\nepsilon = [0.3]\n\
+                seeds = 1\nepisodes = 5\ngreedy_episodes = 0\n\n[leases]\ndeadline_s = 1.0\n\n\
+                [supervision]\nmax_attempts = 2\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n\
+                realtime = true\ntiming_scale = 0.2\n";
+    let exp = dir.join("deadline.toml");
+    std::fs::write(&exp, text).unwrap();
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert_eq!(status.code(), Some(1), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("aborted 2 times") && stderr.contains("passed its deadline of 1 s"),
+        "{stderr}"
+    );
+    let events = journal(&dir.join("out"));
+    let revoked: Vec<_> = events
+        .iter()
+        .filter(|e| e["event"] == "lease-revoked")
+        .collect();
+    assert_eq!(revoked.len(), 2, "{revoked:?}");
+    assert!(revoked.iter().all(|e| {
+        e["reason"]
+            .as_str()
+            .unwrap()
+            .contains("passed its deadline")
+    }));
+    assert_exclusive(&events);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -71,6 +71,8 @@ pub(crate) struct RunState {
     pub yielded: bool,
     /// When its learner exited cleanly.
     pub exited_at: Option<tokio::time::Instant>,
+    /// Why its lease was taken back while its learner still ran (it is being killed).
+    pub revoked: Option<String>,
     /// Finished and journaled.
     pub done: bool,
 }
@@ -151,6 +153,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
             finished_report: false,
             yielded: false,
             exited_at: None,
+            revoked: None,
             done: finished_before.contains(s.run_id()),
         })
         .collect();

@@ -103,7 +103,12 @@ impl Supervisor<'_> {
                 self.lease_over(run, &rig)
             }
             Purpose::Learner { run, rig } => {
-                let why = self.actor_failed(&p, &describe_status(&status))?;
+                let died = self.actor_failed(&p, &describe_status(&status))?;
+                // A learner killed because its lease was taken back died of that.
+                let why = match self.runs[run].revoked.take() {
+                    Some(cause) => format!("{cause}; its learner was killed"),
+                    None => died,
+                };
                 if self.policy(&p) == Restart::Never {
                     return Ok(Some(Outcome::Failed(why)));
                 }

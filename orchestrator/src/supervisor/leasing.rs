@@ -109,6 +109,7 @@ impl Supervisor<'_> {
         r.exited_at = None;
         r.finished_report = false;
         r.yielded = false;
+        r.revoked = None;
         Ok(())
     }
 

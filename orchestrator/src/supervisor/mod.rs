@@ -233,6 +233,7 @@ impl Supervisor<'_> {
             self.progress.note(&format!("{why}: killing it"));
             if let Purpose::Learner { run, .. } = p.purpose {
                 self.revoke(run, &why)?;
+                self.runs[run].revoked = Some(why.clone());
             }
             self.procs.signal(p.id, libc::SIGKILL);
             self.procs.heard(p.id);
@@ -244,6 +245,7 @@ impl Supervisor<'_> {
             );
             self.progress.note(&why);
             self.revoke(lease.run, &why)?;
+            self.runs[lease.run].revoked = Some(why);
             if let Some(l) = self.runs[lease.run].learner {
                 self.procs.signal(l, libc::SIGKILL);
             }
