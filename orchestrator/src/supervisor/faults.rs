@@ -38,8 +38,8 @@ impl Supervisor<'_> {
 
     /// Starts `rig`'s self-test process (the rig is in `SelfTest` until it ends).
     pub(super) fn start_self_test(&mut self, rig: &str) -> anyhow::Result<()> {
-        let g: Option<GraspabilitySettings> = (self.stage.kind == ExperimentKind::Graspability)
-            .then(|| self.exp.graspability_settings());
+        let live = self.stage.kind == ExperimentKind::Graspability
+            && self.exp.graspability_settings().pair_source == PairSourceSetting::Live;
         let config = LearnerConfig::SelfTest(SelfTestConfig {
             rig: match self.stage.kind {
                 ExperimentKind::Graspability => RigProblem::Graspability,
@@ -47,9 +47,10 @@ impl Supervisor<'_> {
             },
             connect_timeout_s: self.exp.timeouts.connect_s,
             reply_timeout_s: self.exp.timeouts.reply_s,
-            pair_source: match g.map(|g| g.pair_source) {
-                Some(PairSourceSetting::Live) => LearnerPairSource::Live,
-                _ => LearnerPairSource::Fixture,
+            pair_source: if live {
+                LearnerPairSource::Live
+            } else {
+                LearnerPairSource::Fixture
             },
         });
         let instance = self.pool.instance(rig);

@@ -19,9 +19,7 @@ use tokio::signal::unix::{SignalKind, signal};
 
 use crate::control_plane::Inbound;
 use crate::deployment::{Io, Outcome, RunState, Stage, journal_record, learner_config, rig_actors};
-use crate::experiment::{
-    Experiment, ExperimentKind, GraspabilitySettings, Restart, RigSpec, ServoBusKind,
-};
+use crate::experiment::{Experiment, ExperimentKind, Restart, RigSpec, ServoBusKind};
 use crate::graspability::PairSourceSetting;
 use crate::journal::{Event, Journal};
 use crate::lease::{Grant, Leases};
