@@ -26,8 +26,6 @@ pub struct Lease {
     pub run: usize,
     /// The rig.
     pub rig: String,
-    /// When it was granted.
-    pub granted: Instant,
     /// When it is revoked if still held.
     pub deadline: Option<Instant>,
     /// Trials served under it.
@@ -132,7 +130,6 @@ impl Leases {
                 id,
                 run,
                 rig: rig.clone(),
-                granted: now,
                 deadline: self.deadline.map(|d| now + d),
                 served: 0,
             },

@@ -219,11 +219,6 @@ impl RigPool {
             .filter(|s| s.state != RigState::Quarantined)
             .count()
     }
-
-    /// Restarts per rig.
-    pub fn restarts(&self) -> impl Iterator<Item = (&str, u32)> {
-        self.slots.iter().map(|(r, s)| (r.as_str(), s.restarts))
-    }
 }
 
 /// Waits until none of `pids` is alive (or a zombie), up to `limit`.

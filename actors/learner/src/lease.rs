@@ -73,11 +73,6 @@ impl LeaseClock {
         self.served += 1;
     }
 
-    /// Trials or episodes served under this lease.
-    pub fn served(&self) -> u32 {
-        self.served
-    }
-
     /// Whether the lease's quantum is used up (its trials, or its seconds).
     pub fn used_up(&self) -> bool {
         (self.trials > 0 && self.served >= self.trials)

@@ -5,17 +5,18 @@ use super::*;
 
 impl Supervisor<'_> {
     /// Grants every lease it can and starts their learners.
-    pub(super) fn grant_leases(&mut self) -> Step {
+    pub(super) fn grant_leases(&mut self) -> anyhow::Result<()> {
+        let mut granted = false;
         while let Some(grant) = self.leases.grant(&mut self.pool, Instant::now()) {
             self.start_learner(grant)?;
+            granted = true;
         }
-        if self.pool.usable() == 0 {
-            return Ok(Some(Outcome::Failed(
-                "every rig is quarantined: no rig is left to run on".into(),
-            )));
+        // The rigs' lines change with a grant; otherwise the tick refreshes them, not every
+        // record.
+        if granted {
+            self.progress.rigs(&self.pool, &self.leases, self.runs);
         }
-        self.progress.rigs(&self.pool, &self.leases, self.runs);
-        Ok(None)
+        Ok(())
     }
 
     /// The checkpoint file of run `run`.

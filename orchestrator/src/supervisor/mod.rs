@@ -107,9 +107,7 @@ pub(crate) async fn supervise(
     }
     let mut tick = tokio::time::interval(Duration::from_secs(1));
     loop {
-        if let Some(o) = s.grant_leases()? {
-            return Ok(o);
-        }
+        s.grant_leases()?;
         if s.finished == stage.runs.len() {
             s.progress.done();
             return Ok(Outcome::Complete);
