@@ -9,7 +9,7 @@ use temper_gripper_driver::{
 };
 use temper_protocol::Header;
 use temper_protocol::gripper::{GripperCommand, GripperStatus};
-use temper_protocol::servo::{MAX_SERVOS, ServoBusWrite};
+use temper_protocol::servo::ServoBusWrite;
 use temper_simulator::{World, serve_gripper_bus};
 
 use crate::BenchError;
@@ -37,17 +37,11 @@ impl WorldBus {
 
     fn exchange(&mut self, goals: Option<[u16; 2]>) -> Result<FingerReadings, BackendFault> {
         self.seq += 1;
-        let mut msg = ServoBusWrite {
-            header: Header::new(self.seq, self.trace_id),
-            count: 2,
-            write: u8::from(goals.is_some()),
-            ids: [0; MAX_SERVOS],
-            goal_position: [0; MAX_SERVOS],
-        };
-        msg.ids[..2].copy_from_slice(&self.ids);
-        if let Some(g) = goals {
-            msg.goal_position[..2].copy_from_slice(&g);
-        }
+        let msg = ServoBusWrite::new(
+            Header::new(self.seq, self.trace_id),
+            &self.ids,
+            goals.as_ref().map(|g| g.as_slice()),
+        );
         let (reply, _motion) = serve_gripper_bus(&mut self.world, self.ids, &msg);
         readings_from(&reply, self.ids)
     }

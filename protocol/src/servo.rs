@@ -27,6 +27,27 @@ pub struct ServoBusWrite {
     pub goal_position: [u16; MAX_SERVOS],
 }
 
+impl ServoBusWrite {
+    /// A sync-write of `goals` to `ids` (one goal per id, in order), or a read of `ids` when
+    /// `goals` is None. Ids beyond [`MAX_SERVOS`] and goals beyond the ids are left out.
+    pub fn new(header: Header, ids: &[u8], goals: Option<&[u16]>) -> Self {
+        let count = ids.len().min(MAX_SERVOS);
+        let mut m = Self {
+            header,
+            count: count as u8,
+            write: u8::from(goals.is_some()),
+            ids: [0; MAX_SERVOS],
+            goal_position: [0; MAX_SERVOS],
+        };
+        m.ids[..count].copy_from_slice(&ids[..count]);
+        if let Some(g) = goals {
+            let n = g.len().min(count);
+            m.goal_position[..n].copy_from_slice(&g[..n]);
+        }
+        m
+    }
+}
+
 /// Simulator → driver: present position and load of the addressed servos.
 #[derive(Debug, Clone, Copy, ZeroCopySend)]
 #[type_name("temper::ServoBusState")]
@@ -62,4 +83,27 @@ impl Topic for GripperBusStateTopic {
     type Payload = ServoBusState;
     const PATH: &'static str = "sim/gripper_bus/state";
     const SCOPE: Scope = Scope::Rig;
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bus_write_carries_one_goal_per_id_and_a_read_none() {
+        let h = Header::new(3, 9);
+        let w = ServoBusWrite::new(h, &[1, 2], Some(&[800, 1850]));
+        assert_eq!((w.count, w.write), (2, 1));
+        assert_eq!(
+            (&w.ids[..2], &w.goal_position[..2]),
+            (&[1, 2][..], &[800, 1850][..])
+        );
+        let r = ServoBusWrite::new(h, &[7], None);
+        assert_eq!((r.count, r.write, r.goal_position), (1, 0, [0; MAX_SERVOS]));
+        let many = [5u8; MAX_SERVOS + 3];
+        assert_eq!(
+            ServoBusWrite::new(h, &many, None).count as usize,
+            MAX_SERVOS
+        );
+    }
 }

@@ -6,7 +6,7 @@ use std::time::Duration;
 use temper_protocol::Header;
 use temper_protocol::cyton;
 use temper_protocol::servo::{
-    GripperBusStateTopic, GripperBusWriteTopic, MAX_SERVOS, ServoBusState, ServoBusWrite,
+    GripperBusStateTopic, GripperBusWriteTopic, ServoBusState, ServoBusWrite,
 };
 use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
 use temper_runtime::{Actor, RuntimeError};
@@ -52,17 +52,11 @@ impl<'a> SimBus<'a> {
     ) -> Result<ServoBusState, BackendFault> {
         self.seq += 1;
         let seq = self.seq;
-        let mut msg = ServoBusWrite {
-            header: Header::new(seq, self.trace_id),
-            count: N as u8,
-            write: u8::from(goals.is_some()),
-            ids: [0; MAX_SERVOS],
-            goal_position: [0; MAX_SERVOS],
-        };
-        msg.ids[..N].copy_from_slice(ids);
-        if let Some(g) = goals {
-            msg.goal_position[..N].copy_from_slice(g);
-        }
+        let msg = ServoBusWrite::new(
+            Header::new(seq, self.trace_id),
+            ids,
+            goals.map(|g| g.as_slice()),
+        );
         self.tx.request(msg).map_err(transport)?;
         self.rx
             .recv_reply(self.actor, seq, self.reply_timeout, SpinBudget::default())
@@ -204,6 +198,8 @@ impl ServoBackend for SimCytonBackend<'_> {
 
 #[cfg(test)]
 mod tests {
+    use temper_protocol::servo::MAX_SERVOS;
+
     use super::*;
 
     fn reply(count: u8, error: [u8; 2]) -> ServoBusState {

@@ -9,7 +9,7 @@ use temper_gripper_driver::{
 use temper_protocol::Header;
 use temper_protocol::cyton::GRIPPER_SERVO_ID;
 use temper_protocol::gripper::{FingerAction, GripperCommand, GripperOp, GripperStatus};
-use temper_protocol::servo::{MAX_SERVOS, ServoBusWrite};
+use temper_protocol::servo::ServoBusWrite;
 
 use nalgebra::{Point3, Vector3};
 use temper_protocol::s0_scene::{ObjectReset, pose_to_wire};
@@ -52,17 +52,7 @@ impl Messages {
         goals: Option<&[u16]>,
     ) -> temper_protocol::servo::ServoBusState {
         self.seq += 1;
-        let mut m = ServoBusWrite {
-            header: Header::new(self.seq, 0),
-            count: ids.len() as u8,
-            write: u8::from(goals.is_some()),
-            ids: [0; MAX_SERVOS],
-            goal_position: [0; MAX_SERVOS],
-        };
-        m.ids[..ids.len()].copy_from_slice(ids);
-        if let Some(g) = goals {
-            m.goal_position[..g.len()].copy_from_slice(g);
-        }
+        let m = ServoBusWrite::new(Header::new(self.seq, 0), ids, goals);
         serve_rig_bus(&mut self.world, &mut self.s0, [1, 2], &m).0
     }
 }

@@ -16,15 +16,9 @@ fn rig() -> (World, RigState) {
 }
 
 fn bus(ids: &[u8], goals: &[u16], write: u8) -> ServoBusWrite {
-    let mut m = ServoBusWrite {
-        header: Header::new(9, 42),
-        count: ids.len() as u8,
-        write,
-        ids: [0; MAX_SERVOS],
-        goal_position: [0; MAX_SERVOS],
-    };
-    m.ids[..ids.len()].copy_from_slice(ids);
-    m.goal_position[..goals.len()].copy_from_slice(goals);
+    // `write` beyond 1 is a bad instruction, on purpose in some tests.
+    let mut m = ServoBusWrite::new(Header::new(9, 42), ids, Some(goals));
+    m.write = write;
     m
 }
 
