@@ -41,6 +41,8 @@ fn a_learner_of_another_protocol_version_is_refused_naming_both_versions() {
             ("camera", "{}"),
         ],
     );
+    // A build of the next protocol version, whatever this one's is.
+    let theirs = temper_protocol::PROTOCOL_VERSION + 1;
     let mut cmd = temper();
     cmd.args([
         "actor",
@@ -50,13 +52,13 @@ fn a_learner_of_another_protocol_version_is_refused_naming_both_versions() {
         "--rig",
         "rig0",
         "--as-protocol-version",
-        "2",
+        &theirs.to_string(),
     ]);
     let (status, _out, err) = run(cmd, Duration::from_secs(60));
     assert!(!status.success());
     let v = temper_protocol::PROTOCOL_VERSION;
     assert!(
-        err.contains(&format!("protocol {v}")) && err.contains("protocol 2"),
+        err.contains(&format!("protocol {v}")) && err.contains(&format!("protocol {theirs}")),
         "{err}"
     );
     assert!(err.contains("mismatch"), "{err}");

@@ -1,6 +1,7 @@
 //! `temper rig check` on an emulated rig (issue 6): the simulator serves S1's two finger servos
 //! as Dynamixel servos on a pseudo-terminal; the check passes on a healthy bus and fails with a
-//! clear report, naming the servo, when the emulator sticks one.
+//! clear report, naming the servo, when the emulator sticks one. Both from a bus file and from
+//! an experiment file's real rig (`--rig`), whose gripper section gives the bus and limits.
 
 mod common;
 
@@ -38,9 +39,39 @@ fn rig_file(dir: &Path) -> std::path::PathBuf {
     path
 }
 
+/// An experiment whose real rig `hand0` is S1's gripper rig on a lab's adapter (the test points
+/// `--port` at the emulated bus instead).
+fn experiment_file(dir: &Path) -> std::path::PathBuf {
+    let text = r#"
+name = "lab"
+kind = "coin"
+seed = 1
+[coin]
+[[rigs]]
+id = "hand0"
+kind = "real"
+[rigs.gripper.bus]
+port = "/dev/ttyUSB0"
+baud = 57600
+protocol = 1
+[rigs.camera.udp]
+bind = "127.0.0.1:47000"
+"#;
+    let path = dir.join("lab.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
 fn check(file: &Path, port: &str) -> (std::process::ExitStatus, String) {
+    check_with(file, &[], port)
+}
+
+fn check_with(file: &Path, extra: &[&str], port: &str) -> (std::process::ExitStatus, String) {
     let mut cmd = temper();
-    cmd.args(["rig", "check"]).arg(file).args(["--port", port]);
+    cmd.args(["rig", "check"])
+        .arg(file)
+        .args(extra)
+        .args(["--port", port]);
     let (status, stdout, stderr) = run(cmd, Duration::from_secs(60));
     (status, format!("{stdout}{stderr}"))
 }
@@ -77,5 +108,45 @@ fn the_check_passes_on_a_healthy_emulated_bus_and_names_a_stuck_servo() {
         "{text}"
     );
     rig.stop();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn the_check_of_an_experiments_real_rig_passes_on_a_healthy_bus_and_names_a_stuck_servo() {
+    let dir = scratch("rig-check-exp");
+    let file = experiment_file(&dir);
+
+    let (rig, pty) = emulated(&dir, "exp_healthy", "[]");
+    let (status, text) = check_with(&file, &["--rig", "hand0"], &pty);
+    assert!(status.success(), "{text}");
+    assert!(
+        text.contains(&format!("rig check of {pty}")) && text.contains("servos 1, 2"),
+        "{text}"
+    );
+    assert!(
+        text.contains("ping servo 1 (finger 1)") && text.contains("move servo 2 (finger 2)"),
+        "{text}"
+    );
+    assert!(
+        text.trim_end().lines().last().unwrap().starts_with("PASS"),
+        "{text}"
+    );
+    rig.stop();
+
+    let (rig, pty) = emulated(&dir, "exp_stuck", "[{\"id\":1,\"kind\":\"stuck\"}]");
+    let (status, text) = check_with(&file, &["--rig", "hand0"], &pty);
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains("FAIL  move servo 1 (finger 1)"), "{text}");
+    assert!(text.contains("servo 1 did not reach"), "{text}");
+    assert!(
+        text.trim_end().lines().last().unwrap().starts_with("FAIL"),
+        "{text}"
+    );
+    rig.stop();
+
+    // A rig the experiment does not have is named, with the ones it has.
+    let (status, text) = check_with(&file, &["--rig", "hand9"], "/dev/null");
+    assert_eq!(status.code(), Some(1), "{text}");
+    assert!(text.contains("no rig \"hand9\"; its rigs: hand0"), "{text}");
     std::fs::remove_dir_all(&dir).unwrap();
 }

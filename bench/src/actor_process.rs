@@ -1,6 +1,7 @@
 //! A `temper actor …` process of a rig under test, in the run's domain: temper's hops run
 //! through the same actors an experiment starts.
 
+use std::os::unix::process::CommandExt as _;
 use std::path::Path;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -15,22 +16,40 @@ pub struct ActorProcess {
 }
 
 impl ActorProcess {
-    /// Starts `temper actor <kind> --domain <domain> --rig <rig> [--config <json>]`, its
-    /// stdout discarded and its stderr shared with ours.
+    /// Starts `temper actor <kind> --domain <domain> --rig <rig> --spin-us <spin>
+    /// [--config <json>]`, its stdout discarded and its stderr shared with ours.
     pub fn spawn(
         temper: &Path,
         kind: ActorKind,
         domain: &str,
         rig: &str,
         config: Option<&str>,
+        spin: Duration,
+        cpu: Option<usize>,
     ) -> Result<Self, BenchError> {
         let mut cmd = Command::new(temper);
+        let spin_us = spin.as_micros().to_string();
         cmd.args(["actor", kind.name(), "--domain", domain, "--rig", rig])
+            .args(["--spin-us", &spin_us])
             .stdin(Stdio::null())
             .stdout(Stdio::null())
             .stderr(Stdio::inherit());
         if let Some(c) = config {
             cmd.args(["--config", c]);
+        }
+        if let Some(cpu) = cpu {
+            // SAFETY: between fork and exec the closure only calls sched_setaffinity(2), which
+            // is async-signal-safe, on a set built before the fork.
+            let set = crate::placement::cpu_set(cpu)?;
+            unsafe {
+                cmd.pre_exec(move || {
+                    if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0
+                    {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
         }
         let child = cmd.spawn().map_err(BenchError::io(format!(
             "starting {} actor {kind}",

@@ -34,6 +34,7 @@
 #![warn(missing_docs)]
 
 pub mod actor_process;
+pub mod breakdown;
 pub mod error;
 pub mod framing;
 pub mod inprocess;

@@ -26,8 +26,8 @@ pub fn pair_cpus(allowed: &[usize]) -> Option<(usize, usize)> {
     }
 }
 
-/// Pins the calling thread (and the threads it starts afterwards) to `cpu`.
-pub fn pin_current(cpu: usize) -> Result<(), BenchError> {
+/// The set holding just `cpu`.
+pub fn cpu_set(cpu: usize) -> Result<libc::cpu_set_t, BenchError> {
     if cpu >= libc::CPU_SETSIZE as usize {
         return Err(BenchError::Option(format!("cpu {cpu} is out of range")));
     }
@@ -35,6 +35,12 @@ pub fn pin_current(cpu: usize) -> Result<(), BenchError> {
     let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
     // SAFETY: `cpu` is below CPU_SETSIZE (checked above).
     unsafe { libc::CPU_SET(cpu, &mut set) };
+    Ok(set)
+}
+
+/// Pins the calling thread (and the threads it starts afterwards) to `cpu`.
+pub fn pin_current(cpu: usize) -> Result<(), BenchError> {
+    let set = cpu_set(cpu)?;
     // SAFETY: pid 0 is this thread; `set` is a valid, initialised set of the given size.
     let rc = unsafe { libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) };
     if rc != 0 {

@@ -173,11 +173,14 @@ impl Report {
         if self.rows.iter().any(|r| r.spec.group == Group::TemperHop) {
             md.push_str(
                 "temper's S1 step: one `Step` (a 32 B `GripperCommand`) from this process, as \
-                 the learner, to a `temper actor gripper-driver` process, which reads and writes \
-                 the servo bus of a `temper actor simulator` process (two round trips on the \
-                 driver's side, which always blocks) before its `GripperStatus` reply; the wait \
-                 mode is the learner's spin budget. An untimed `Open` resets the fingers when \
-                 one reaches its limit.\n\n",
+                 the learner, to a `temper actor gripper-driver` process, which makes one \
+                 exchange with the servo bus of a `temper actor simulator` process (a write \
+                 conditional on the servo state it last saw) before its `GripperStatus` reply. \
+                 The wait mode is the learner's and the driver's (`--spin-us`); the simulator, \
+                 standing in for the servos, blocks. When pinned, the driver and the simulator \
+                 share the peer core. A spinning wait yields its core after 10 µs, so a peer \
+                 waiting for that core runs at once. An untimed `Open` resets the fingers when one reaches its \
+                 limit.\n\n",
             );
         }
         if self
@@ -239,6 +242,7 @@ impl Report {
             md.push('\n');
         }
         self.throughput_markdown(&mut md);
+        md.push_str(&crate::breakdown::markdown(self));
         md.push_str(&crate::targets::markdown(self));
         md
     }

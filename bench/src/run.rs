@@ -131,12 +131,15 @@ pub fn run_paths(
         let pair = placement::pair_cpus(&placement::allowed_cpus()).ok_or_else(|| {
             BenchError::Option("--pin needs two CPUs in this process's affinity mask".into())
         })?;
-        placement::pin_current(pair.0)?;
         Some(pair)
     } else {
         None
     };
+    // Probed before pinning: the usable cores are the run's, not the measuring process's one.
     let machine = Machine::probe(pinned);
+    if let Some((cpu, _)) = pinned {
+        placement::pin_current(cpu)?;
+    }
     let scratch = Scratch::create()?;
     let ctx = |index, samples| Context {
         domain: &scratch.domain,

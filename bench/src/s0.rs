@@ -11,6 +11,7 @@
 //! tool would be). The wait mode is the learner's spin budget; the rig's actors block.
 
 use std::path::Path;
+use std::time::Duration;
 
 use temper_learner::GraspabilityConfig;
 use temper_learner::s0::{ACTION_COUNT, GraspAction, TrialError};
@@ -229,6 +230,8 @@ pub fn with_process_trials<R>(
             domain,
             &rig,
             Some(&config),
+            Duration::ZERO,
+            None,
         )?);
     }
     let actor = Actor::with_shutdown(

@@ -4,10 +4,13 @@
 //! processes in the run's domain; this process is the learner.
 //!
 //! Each timed sample is one `Step` (close both fingers) and its status reply. The driver
-//! serves it with a bus read and a bus write to the simulator (two hops each way), always
-//! blocking on its WaitSet and on the simulator's reply; the wait mode is the learner's
-//! [`SpinBudget`]. When a finger reaches its limit, an untimed `Open` resets the fingers, as
-//! the end of an S1 episode does, so every timed step moves.
+//! serves it with one bus exchange with the simulator (a write conditional on the state it
+//! last saw, see `temper_gripper_driver::SimBackend`). The wait mode is the control loop's:
+//! the learner's [`SpinBudget`] and the driver's (`temper actor --spin-us`), in its serving
+//! loop and on the simulator's reply. The simulator, standing in for the servos, always
+//! blocks. With `--pin` the driver and the simulator share the peer core and the learner has
+//! its own. When a finger reaches its limit, an untimed `Open` resets the fingers, as the end
+//! of an S1 episode does, so every timed step moves.
 //!
 //! The same epochs in one process ([`crate::s1_inprocess`]) run the gripper driver's
 //! `GripperService` and the simulator's world through [`Epochs`] too.
@@ -35,7 +38,8 @@ pub(crate) const CONNECT_TIMEOUT: Duration = Duration::from_secs(30);
 /// How long one request may take.
 pub(crate) const REPLY_TIMEOUT: Duration = Duration::from_secs(10);
 
-/// The learner's spin budget for a wait mode: busy-poll spins through the whole timeout.
+/// The learner's and the driver's spin budget for a wait mode: busy-poll spins through the
+/// whole timeout (the driver's serving loop in slices between heartbeats).
 pub(crate) fn spin_budget(mode: WaitMode) -> SpinBudget {
     SpinBudget(match mode {
         WaitMode::BusyPoll => REPLY_TIMEOUT,
@@ -113,14 +117,25 @@ pub fn with_process_epochs<R>(
 ) -> Result<R, BenchError> {
     let rig = format!("bench{}", ctx.index);
     let domain = ctx.domain.prefix();
+    let spin = spin_budget(mode);
     let _sim = ActorProcess::spawn(
         temper,
         ActorKind::Simulator,
         domain,
         &rig,
         Some(r#"{"realtime":false}"#),
+        Duration::ZERO,
+        ctx.peer_cpu,
     )?;
-    let _gripper = ActorProcess::spawn(temper, ActorKind::GripperDriver, domain, &rig, None)?;
+    let _gripper = ActorProcess::spawn(
+        temper,
+        ActorKind::GripperDriver,
+        domain,
+        &rig,
+        None,
+        spin.0,
+        ctx.peer_cpu,
+    )?;
     let actor = Actor::with_shutdown(
         ActorKind::Learner,
         &ActorArgs::new(domain, &rig),
@@ -129,7 +144,6 @@ pub fn with_process_epochs<R>(
     let tx = Sender::<GripperCommandTopic>::open(&actor, Role::Connect(CONNECT_TIMEOUT))?;
     let rx = Receiver::<GripperStatusTopic>::open(&actor, Role::Connect(CONNECT_TIMEOUT))?;
     tx.wait_for_receiver(&actor, CONNECT_TIMEOUT)?;
-    let spin = spin_budget(mode);
     let mut epochs = Epochs::new(name, |cmd: GripperCommand| {
         tx.request(cmd)?;
         Ok(rx.recv_reply(&actor, cmd.header.seq, REPLY_TIMEOUT, spin)?)

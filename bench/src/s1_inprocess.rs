@@ -4,12 +4,9 @@
 //! on a `World`), with the same bus messages the two processes exchange. What it leaves out is
 //! exactly the transport: no channels, no wake-ups, no second or third process.
 
-use temper_gripper_driver::{
-    BackendFault, FingerReadings, GripperBackend, GripperService, readings_from,
-};
-use temper_protocol::Header;
+use temper_gripper_driver::{BackendFault, BusLink, GripperService, SimBackend};
 use temper_protocol::gripper::{GripperCommand, GripperStatus};
-use temper_protocol::servo::ServoBusWrite;
+use temper_protocol::servo::{ServoBusState, ServoBusWrite};
 use temper_simulator::{World, serve_gripper_bus};
 
 use crate::BenchError;
@@ -20,8 +17,6 @@ use crate::s1::Epochs;
 pub struct WorldBus {
     world: World,
     ids: [u8; 2],
-    seq: u64,
-    trace_id: u64,
 }
 
 impl WorldBus {
@@ -30,51 +25,31 @@ impl WorldBus {
         Self {
             world: World::new(cfg),
             ids: cfg.gripper.servo_ids,
-            seq: 0,
-            trace_id: 0,
         }
-    }
-
-    fn exchange(&mut self, goals: Option<[u16; 2]>) -> Result<FingerReadings, BackendFault> {
-        self.seq += 1;
-        let msg = ServoBusWrite::new(
-            Header::new(self.seq, self.trace_id),
-            &self.ids,
-            goals.as_ref().map(|g| g.as_slice()),
-        );
-        let (reply, _motion) = serve_gripper_bus(&mut self.world, self.ids, &msg);
-        readings_from(&reply, self.ids)
     }
 }
 
-impl GripperBackend for WorldBus {
-    fn read(&mut self) -> Result<FingerReadings, BackendFault> {
-        self.exchange(None)
-    }
-
-    fn write_goals(&mut self, goals: [u16; 2]) -> Result<FingerReadings, BackendFault> {
-        self.exchange(Some(goals))
-    }
-
-    fn set_trace(&mut self, trace_id: u64) {
-        self.trace_id = trace_id;
+impl BusLink for WorldBus {
+    fn exchange(&mut self, msg: &ServoBusWrite) -> Result<ServoBusState, BackendFault> {
+        Ok(serve_gripper_bus(&mut self.world, self.ids, msg).0)
     }
 }
 
 /// The default gripper driver over a default, non-realtime simulator world, both as the
 /// bench's processes start them.
-pub fn service() -> GripperService<WorldBus> {
+pub fn service() -> GripperService<SimBackend<WorldBus>> {
     let sim = temper_simulator::Config {
         realtime: false,
         ..Default::default()
     };
     let driver = temper_gripper_driver::Config::default();
-    GripperService::new(driver.fingers(), WorldBus::new(&sim))
+    let bus = SimBackend::new(WorldBus::new(&sim), sim.gripper.servo_ids);
+    GripperService::new(driver.fingers(), bus)
 }
 
 /// S1 epochs through `service` in this process.
 pub fn epochs(
-    service: &mut GripperService<WorldBus>,
+    service: &mut GripperService<SimBackend<WorldBus>>,
 ) -> Epochs<impl FnMut(GripperCommand) -> Result<GripperStatus, BenchError> + '_> {
     Epochs::new("S1 epochs in one process".into(), move |cmd| {
         Ok(service.handle(&cmd))
@@ -83,12 +58,15 @@ pub fn epochs(
 
 #[cfg(test)]
 mod tests {
+    use temper_gripper_driver::GripperBackend;
+
     use super::*;
     use crate::measure::RoundTrip;
 
     #[test]
     fn the_world_bus_moves_the_fingers_it_is_written() {
-        let mut bus = WorldBus::new(&temper_simulator::Config::default());
+        let cfg = temper_simulator::Config::default();
+        let mut bus = SimBackend::new(WorldBus::new(&cfg), cfg.gripper.servo_ids);
         let r0 = bus.read().unwrap();
         let goals = r0.position.map(|p| p.saturating_sub(50));
         let r1 = bus.write_goals(goals).unwrap();

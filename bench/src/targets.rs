@@ -19,7 +19,14 @@ pub struct Check {
     pub met: Option<bool>,
 }
 
-fn find(r: &Report, group: Group, t: Transport, mode: WaitMode, size: usize) -> Option<Summary> {
+/// The summary of the row of `group`, `t`, `mode` and `size`, if the run has it.
+pub(crate) fn find(
+    r: &Report,
+    group: Group,
+    t: Transport,
+    mode: WaitMode,
+    size: usize,
+) -> Option<Summary> {
     r.rows
         .iter()
         .find(|row| {
@@ -221,14 +228,15 @@ pub fn markdown(report: &Report) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use crate::machine::Machine;
     use crate::path::PathSpec;
     use crate::report::Row;
     use std::time::Duration;
 
-    fn row(group: Group, transport: Transport, size: usize, p50: u64, p99: u64) -> Row {
+    /// A blocking row of `group` and `transport` with the given percentiles (ns).
+    pub(crate) fn row(group: Group, transport: Transport, size: usize, p50: u64, p99: u64) -> Row {
         Row {
             spec: PathSpec {
                 group,
@@ -248,7 +256,8 @@ mod tests {
         }
     }
 
-    fn report(rows: Vec<Row>) -> Report {
+    /// A report of `rows` on a 2-core machine.
+    pub(crate) fn report(rows: Vec<Row>) -> Report {
         Report {
             machine: Machine {
                 cpu: "cpu".into(),

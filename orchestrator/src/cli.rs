@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::time::Duration;
 
 use clap::{Parser, Subcommand};
 use temper_protocol::PROTOCOL_VERSION;
@@ -111,6 +112,10 @@ enum Command {
         /// The actor's configuration as JSON (default: its defaults).
         #[arg(long)]
         config: Option<String>,
+        /// Spin this many µs on an input before blocking (in the serving loop and on peers'
+        /// replies): lower latency for a control loop, at the price of a busy core.
+        #[arg(long, default_value_t = 0)]
+        spin_us: u64,
         /// Speak another protocol version, as a build of other sources would (interop tests).
         #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
         as_protocol_version: u32,
@@ -123,11 +128,20 @@ enum RigAction {
     /// few degrees within its limits and back, switch the torque off; print one line per check
     /// and PASS or FAIL (exit status 1).
     Check {
-        /// The rig's bus file (TOML): `[bus]` port, baud, protocol; `[[servos]]` id, name,
+        /// A bus file (TOML): `[bus]` port, baud, protocol; `[[servos]]` id, name,
         /// limits = [min, max] in counts; optional move_counts, tolerance_counts,
-        /// move_timeout_s.
-        rig: PathBuf,
-        /// Use this port instead of the file's (e.g. an emulated bus's /dev/pts/N).
+        /// move_timeout_s. With --rig: an experiment file, whose real rig's sections give the
+        /// buses, servos and limits.
+        file: PathBuf,
+        /// Check this real rig of the experiment FILE (every bus it has: S1's gripper; S0's
+        /// arm, then its gripper).
+        #[arg(long)]
+        rig: Option<String>,
+        /// With --rig: check only this bus, `gripper` or `arm`.
+        #[arg(long, requires = "rig")]
+        bus: Option<String>,
+        /// Use this port instead of the file's (e.g. an emulated bus's /dev/pts/N); with
+        /// --rig, for a rig with one bus or with --bus.
         #[arg(long)]
         port: Option<String>,
     },
@@ -175,6 +189,7 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             domain,
             rig,
             config,
+            spin_us,
             as_protocol_version,
         } => {
             let args = ActorArgs {
@@ -182,6 +197,7 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 rig,
                 config,
                 protocol_version: as_protocol_version,
+                spin: Duration::from_micros(spin_us),
             };
             // Handlers first, so a stop request is seen however early it comes.
             let _ = Shutdown::install();
@@ -331,18 +347,23 @@ fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Rig {
-            action: RigAction::Check { rig, port },
+            action:
+                RigAction::Check {
+                    file,
+                    rig,
+                    bus,
+                    port,
+                },
         } => {
-            let text = std::fs::read_to_string(&rig)
-                .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", rig.display()))?;
-            let mut cfg: crate::rig_check::BusCheckConfig =
-                toml::from_str(&text).map_err(|e| anyhow::anyhow!("{}: {e}", rig.display()))?;
-            if let Some(p) = port {
-                cfg.bus.port = p;
+            let checks =
+                crate::rig_check::checks_from(&file, rig.as_deref(), bus.as_deref(), port)?;
+            let mut passed = true;
+            for cfg in &checks {
+                let report = crate::rig_check::check(cfg);
+                print!("{}", report.render());
+                passed &= report.passed();
             }
-            let report = crate::rig_check::check(&cfg);
-            print!("{}", report.render());
-            Ok(if report.passed() {
+            Ok(if passed {
                 ExitCode::SUCCESS
             } else {
                 ExitCode::FAILURE

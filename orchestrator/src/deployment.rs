@@ -83,6 +83,9 @@ pub(crate) struct RunState {
 /// are added. The journal and (for the runs that finished) the summary, figures and report
 /// are written whatever the outcome.
 pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<Outcome> {
+    if let Some(why) = crate::real_rig::undrivable(&exp.rigs) {
+        anyhow::bail!(why);
+    }
     clean_stale_domains();
     std::fs::create_dir_all(out)
         .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", out.display()))?;
@@ -164,6 +167,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<O
         let stage = Stage {
             kind,
             out,
+            domain: domain.prefix(),
             runs: (0..runs.len())
                 .filter(|&i| runs[i].spec.kind() == kind && !runs[i].done)
                 .collect(),
@@ -276,6 +280,8 @@ pub(crate) struct Stage<'a> {
     pub kind: ExperimentKind,
     /// The output folder.
     pub out: &'a Path,
+    /// The deployment's iceoryx2 domain.
+    pub domain: &'a str,
     /// Indices into the runs, in plan order.
     pub runs: Vec<usize>,
 }
@@ -313,17 +319,44 @@ pub(crate) fn rig_actors(
 
 /// The learner configuration of `spec`.
 pub(crate) fn learner_config(exp: &Experiment, spec: &Planned) -> anyhow::Result<String> {
+    let operator = rig_setup::operator_wait_s(exp);
     match spec {
         Planned::Coin(s) => rig_setup::learner_config(
             s,
             exp.coin_settings(),
             &exp.timeouts,
-            rig_setup::camera_wait_s(&exp.rigs),
+            rig_setup::camera_wait_s(&exp.rigs).max(operator),
         ),
         Planned::Graspability(s) => {
-            rig_setup::s0_learner_config(s, &exp.graspability_settings(), &exp.timeouts)
+            rig_setup::s0_learner_config(s, &exp.graspability_settings(), &exp.timeouts, operator)
         }
     }
+}
+
+/// A self-test's reply timeout, s: a real rig's self-test may wait for its operator.
+pub(crate) fn self_test_reply_s(exp: &Experiment) -> f64 {
+    exp.timeouts.reply_s.max(rig_setup::operator_wait_s(exp))
+}
+
+/// The presenter of a real rig serving as `instance` (None for a sim rig: its simulator
+/// presents).
+pub(crate) fn presenter(
+    stage: &Stage<'_>,
+    rig: &crate::experiment::RigSpec,
+    instance: &str,
+) -> anyhow::Result<Option<crate::presenter::Presenter>> {
+    if rig.kind != crate::experiment::RigKind::Real {
+        return Ok(None);
+    }
+    let spec = crate::presenter::PresenterSpec {
+        domain: stage.domain.to_string(),
+        rig: rig.id.clone(),
+        instance: instance.to_string(),
+        present: rig.presenter(),
+        object: rig.own_object(),
+        out: stage.out.to_path_buf(),
+    };
+    crate::presenter::Presenter::start(spec).map(Some)
 }
 
 /// The default output folder: `results/<name>-<UTC yyyymmdd-hhmmss>`.

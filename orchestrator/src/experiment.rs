@@ -198,7 +198,9 @@ impl Default for CoinSettings {
     }
 }
 
-/// One rig of the pool.
+/// One rig of the pool: a sim rig (the simulator and the drivers' sim backends, the fields
+/// `camera_bind` … `fault`) or a real one (`gripper`, `arm`, `camera`, `present`, `object`: see
+/// [`crate::real_rig`]). A field of the other kind is an error naming it.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct RigSpec {
@@ -213,27 +215,47 @@ pub struct RigSpec {
     #[serde(default)]
     pub smart_camera_bind: Option<SocketAddr>,
     /// Whether the simulated smart camera answers on request or pushes every cycle.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub smart_camera_mode: SmartCameraMode,
     /// The smart camera's cycle in `cycle` mode, s (the paper's 2 s).
-    #[serde(default = "default_cycle_s")]
+    #[serde(default = "default_cycle_s", skip_serializing_if = "is_default_cycle")]
     pub smart_camera_cycle_s: f64,
     /// Sleep for the simulated durations (the timing model) instead of running at full speed.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub realtime: bool,
     /// The S1 timing model's pace: simulated finger steps and arm moves take this many times
     /// their SPEC durations (0.25: four times as fast). With `realtime`, the wall clock too.
-    #[serde(default = "one")]
+    #[serde(default = "one", skip_serializing_if = "is_one")]
     pub timing_scale: f64,
     /// How a sim rig's gripper driver reaches its servos: `"sim"` (the simulator's message
     /// bus) or `"emulated-dynamixel"` (its Dynamixel backend, byte for byte over the
     /// simulator's emulated servo bus on a pseudo-terminal, as it would drive a real gripper).
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "is_default")]
     pub servo_bus: ServoBusKind,
     /// A fault to rehearse on this sim rig: `"lens-cap"` (its depth camera sees nothing, so
     /// its self-test fails and it is quarantined).
     #[serde(default)]
     pub fault: Option<RigFault>,
+    /// How long the rig's drivers spin on a command or a device's reply before they block,
+    /// µs (`temper actor --spin-us`): near-floor latency for a control loop, at the price of a
+    /// busy core while commands come. 0 (the default) blocks at once.
+    #[serde(default)]
+    pub driver_spin_us: u64,
+    /// A real rig's gripper and its Dynamixel bus.
+    #[serde(default)]
+    pub gripper: Option<crate::real_rig::RealGripper>,
+    /// A real S0 rig's Cyton arm: the arm driver's `dynamixel` section.
+    #[serde(default)]
+    pub arm: Option<temper_arm_driver::ArmDynamixel>,
+    /// A real rig's camera source: `udp` (S1) or `pcd` (S0).
+    #[serde(default)]
+    pub camera: Option<crate::real_rig::RealCamera>,
+    /// Who resets a real rig's scene: `"operator"` (default) or `"fixed"`.
+    #[serde(default)]
+    pub present: Option<crate::real_rig::Present>,
+    /// The object on a real S0 rig's table; its learners are the only ones it is leased to.
+    #[serde(default)]
+    pub object: Option<temper_protocol::s0_world::ObjectKind>,
 }
 
 /// How a sim rig's gripper driver reaches its servos.
@@ -259,6 +281,20 @@ fn one() -> f64 {
     1.0
 }
 
+// Sim fields at their default are not written back (`experiment.toml` of a run), so a real
+// rig's copy reads back without sim fields.
+fn is_default<T: Default + PartialEq>(v: &T) -> bool {
+    *v == T::default()
+}
+
+fn is_one(v: &f64) -> bool {
+    *v == one()
+}
+
+fn is_default_cycle(v: &f64) -> bool {
+    *v == default_cycle_s()
+}
+
 fn default_cycle_s() -> f64 {
     2.0
 }
@@ -269,7 +305,8 @@ fn default_cycle_s() -> f64 {
 pub enum RigKind {
     /// A simulated rig: simulator plus the drivers' sim backends.
     Sim,
-    /// Real hardware (Dynamixel backends come with issue 6).
+    /// Real hardware: the drivers' Dynamixel backends and the camera's UDP or PCD source,
+    /// no simulator.
     Real,
 }
 
@@ -285,6 +322,9 @@ pub struct Timeouts {
     pub stop_s: f64,
     /// How long a process may go without a heartbeat before it counts as hung.
     pub activity_s: f64,
+    /// How long a learner waits for the operator to present a real rig's scene
+    /// (`present = "operator"`); its reply timeout is at least this on such a pool.
+    pub operator_s: f64,
 }
 
 impl Default for Timeouts {
@@ -294,6 +334,7 @@ impl Default for Timeouts {
             reply_s: 10.0,
             stop_s: 5.0,
             activity_s: 30.0,
+            operator_s: 600.0,
         }
     }
 }
@@ -356,10 +397,12 @@ impl Experiment {
             origin: origin.to_string(),
             message: e.to_string(),
         })?;
-        exp.validate().map_err(|message| ExperimentError::Invalid {
-            origin: origin.to_string(),
-            message,
-        })?;
+        crate::real_rig::check_written_fields(text)
+            .and_then(|()| exp.validate())
+            .map_err(|message| ExperimentError::Invalid {
+                origin: origin.to_string(),
+                message,
+            })?;
         Ok(exp)
     }
 
@@ -475,10 +518,8 @@ impl Experiment {
             }
             ids.push(&rig.id);
             if rig.kind == RigKind::Real {
-                return Err(format!(
-                    "rig {:?}: `kind = \"real\"` needs the Dynamixel backends (issue 6); use \"sim\"",
-                    rig.id
-                ));
+                let objects = self.graspability_settings().objects;
+                crate::real_rig::validate_real(rig, &self.kinds(), &objects)?;
             }
             if rig.servo_bus == ServoBusKind::EmulatedDynamixel && rig.realtime {
                 return Err(format!(
@@ -543,6 +584,7 @@ impl Experiment {
             ("reply_s", t.reply_s),
             ("stop_s", t.stop_s),
             ("activity_s", t.activity_s),
+            ("operator_s", t.operator_s),
         ] {
             if !(v > 0.0 && v.is_finite()) {
                 return Err(format!(

@@ -6,7 +6,8 @@
 //! quarantines the rig, and the run goes on elsewhere; never a hang), journals every record into
 //! an append-only `journal.jsonl`, and turns the journal into `summary.csv`, SVG figures and
 //! `report.md`. The control loop itself runs between each learner and its rig, without the
-//! orchestrator.
+//! orchestrator. A real rig (`real_rig`) runs the drivers' Dynamixel backends and the camera's
+//! UDP or PCD source, and its scene resets are served by a `presenter` instead of a simulator.
 //!
 //! Dependencies beyond the workspace's common set: **indicatif** for the progress display,
 //! **temper-servo-bus** for `temper rig check`, **temper-bench** for `temper bench`.
@@ -24,8 +25,11 @@ pub mod journal;
 pub mod lease;
 pub mod lease_report;
 pub mod plots;
+pub mod presenter;
 pub mod processes;
 pub(crate) mod progress;
+pub mod real_rig;
+pub mod real_rig_deploy;
 pub mod report;
 pub mod resume;
 pub mod rig_check;

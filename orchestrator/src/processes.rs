@@ -80,12 +80,13 @@ impl Processes {
         }
     }
 
-    /// Starts `temper actor <kind> --domain … --rig <rig> --config <json>`.
+    /// Starts `temper actor <kind> --domain … --rig <rig> --config <json> --spin-us <spin_us>`.
     pub fn spawn(
         &mut self,
         kind: ActorKind,
         rig: &str,
         config_json: &str,
+        spin_us: u64,
         purpose: Purpose,
     ) -> anyhow::Result<&Proc> {
         let exe = std::env::current_exe()?;
@@ -99,6 +100,8 @@ impl Processes {
                 rig,
                 "--config",
                 config_json,
+                "--spin-us",
+                &spin_us.to_string(),
             ])
             .env(
                 temper_runtime::shutdown::PARENT_PID_ENV,

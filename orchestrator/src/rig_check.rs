@@ -18,8 +18,11 @@ use temper_servo_bus::{BusClient, Protocol};
 mod config;
 #[path = "rig_check_report.rs"]
 mod report;
+#[path = "rig_check_source.rs"]
+mod source;
 pub use config::{BusCheckConfig, CheckConfigError, CheckedServo};
 pub use report::{CheckReport, CheckStep};
+pub use source::checks_from;
 
 /// Runs the check on the bus of `cfg`; the report says PASS or FAIL, never panics.
 pub fn check(cfg: &BusCheckConfig) -> CheckReport {

@@ -8,9 +8,11 @@ use temper_protocol::control::ActorKind;
 use temper_protocol::s0_world::ObjectKind;
 
 use crate::experiment::{
-    CoinSettings, GraspabilitySettings, RigFault, RigSpec, SmartCameraMode, Timeouts,
+    CoinSettings, Experiment, GraspabilitySettings, RigFault, RigKind, RigSpec, SmartCameraMode,
+    Timeouts,
 };
 use crate::graspability::PairSourceSetting;
+use crate::real_rig::Present;
 use crate::runs::{RunSpec, S0RunSpec};
 
 /// The reproduction fixtures built into temper (`fixtures/`, made by `temper fixtures`).
@@ -48,7 +50,9 @@ pub fn fixtures_dir(g: &GraspabilitySettings, out: &Path) -> anyhow::Result<Path
     Ok(dir)
 }
 
-/// An S0 rig's actors in start order, each with its JSON configuration.
+/// An S0 rig's actors in start order, each with its JSON configuration: a sim rig's simulator
+/// and sim backends, or a real rig's Dynamixel drivers and PCD replay; then perception and
+/// grasp planning.
 pub fn s0_rig_actor_configs(
     rig: &RigSpec,
     t: &Timeouts,
@@ -67,25 +71,30 @@ pub fn s0_rig_actor_configs(
         v
     };
     let [width, height] = g.resolution;
-    Ok(vec![
-        (ActorKind::Simulator, serde_json::to_string(&sim)?),
-        (
-            ActorKind::GripperDriver,
-            with(json!({ "model": "cyton" })).to_string(),
-        ),
-        (
-            ActorKind::ArmDriver,
-            with(json!({ "mode": "graspability" })).to_string(),
-        ),
-        (
-            ActorKind::Camera,
-            json!({ "depth": with(json!({
-                "width": width,
-                "height": height,
-                "lens_cap": rig.fault == Some(RigFault::LensCap),
-            })) })
-            .to_string(),
-        ),
+    let mut actors = match rig.kind {
+        RigKind::Real => crate::real_rig_deploy::s0_device_configs(rig, t)?,
+        RigKind::Sim => vec![
+            (ActorKind::Simulator, serde_json::to_string(&sim)?),
+            (
+                ActorKind::GripperDriver,
+                with(json!({ "model": "cyton" })).to_string(),
+            ),
+            (
+                ActorKind::ArmDriver,
+                with(json!({ "mode": "graspability" })).to_string(),
+            ),
+            (
+                ActorKind::Camera,
+                json!({ "depth": with(json!({
+                    "width": width,
+                    "height": height,
+                    "lens_cap": rig.fault == Some(RigFault::LensCap),
+                })) })
+                .to_string(),
+            ),
+        ],
+    };
+    actors.extend([
         (
             ActorKind::Perception,
             json!({
@@ -105,14 +114,30 @@ pub fn s0_rig_actor_configs(
             })
             .to_string(),
         ),
-    ])
+    ]);
+    Ok(actors)
 }
 
-/// The S0 learner's JSON configuration for one run.
+/// How long a learner may wait for the operator of a real rig, s: `[timeouts] operator_s`
+/// when a rig of the pool presents by operator, else 0.
+pub fn operator_wait_s(exp: &Experiment) -> f64 {
+    let by_operator = exp
+        .rigs
+        .iter()
+        .any(|r| r.kind == RigKind::Real && r.presenter() == Present::Operator);
+    if by_operator {
+        exp.timeouts.operator_s
+    } else {
+        0.0
+    }
+}
+
+/// The S0 learner's JSON configuration for one run; its replies may take `operator_wait_s`.
 pub fn s0_learner_config(
     spec: &S0RunSpec,
     g: &GraspabilitySettings,
     t: &Timeouts,
+    operator_wait_s: f64,
 ) -> anyhow::Result<String> {
     let learner = temper_learner::s0::S0LearnerConfig {
         run_seed: spec.run_seed,
@@ -130,7 +155,7 @@ pub fn s0_learner_config(
         "learner": learner,
         "max_trials": g.max_trials,
         "connect_timeout_s": t.connect_s,
-        "reply_timeout_s": t.reply_s,
+        "reply_timeout_s": t.reply_s.max(operator_wait_s),
     })
     .to_string())
 }
@@ -140,8 +165,12 @@ fn free_udp_port() -> anyhow::Result<SocketAddr> {
     Ok(UdpSocket::bind("127.0.0.1:0")?.local_addr()?)
 }
 
-/// The rig's actors in start order (the simulator first), each with its JSON configuration.
+/// The S1 rig's actors in start order (a sim rig's simulator first; a real rig has none), each
+/// with its JSON configuration.
 pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(ActorKind, String)>> {
+    if rig.kind == RigKind::Real {
+        return crate::real_rig_deploy::coin_device_configs(rig, t);
+    }
     let smart_camera = match rig.smart_camera_bind {
         Some(a) => a,
         None => free_udp_port()?,
@@ -200,7 +229,11 @@ pub fn rig_actor_configs(rig: &RigSpec, t: &Timeouts) -> anyhow::Result<Vec<(Act
 /// The longest a camera of the pool may take to answer, s (see `rig_actor_configs`).
 pub fn camera_wait_s(rigs: &[RigSpec]) -> f64 {
     rigs.iter()
-        .map(|r| r.smart_camera_cycle_s * 2.5)
+        .map(|r| match r.camera.as_ref().and_then(|c| c.udp.as_ref()) {
+            // A real smart camera's own answer timeout.
+            Some(udp) => udp.answer_timeout_s,
+            None => r.smart_camera_cycle_s * 2.5,
+        })
         .fold(3.0, f64::max)
 }
 

@@ -23,6 +23,8 @@ use std::f64::consts::PI;
 use nalgebra::{Isometry3, Point3, SMatrix, Translation3, Unit, UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
+pub use crate::joint_grid::JointGrid;
+
 /// Joints of the arm (the gripper is servo 7, not part of the chain).
 pub const JOINT_COUNT: usize = 7;
 

@@ -19,6 +19,7 @@ pub mod frame;
 pub mod grasp;
 pub mod gripper;
 pub mod header;
+mod joint_grid;
 pub mod percept;
 pub mod s0_record;
 pub mod s0_scene;
@@ -36,7 +37,7 @@ pub use text::Reason;
 pub use topic::{ControlTopic, Qos, Scope, Topic};
 
 /// The protocol version of this build. Bump it whenever a message layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Re-exported so payload crates derive `ZeroCopySend` against the same iceoryx2.
 pub use iceoryx2::prelude::ZeroCopySend;

@@ -25,6 +25,9 @@ pub struct ServoBusWrite {
     pub ids: [u8; MAX_SERVOS],
     /// Goal position per servo, Dynamixel counts.
     pub goal_position: [u16; MAX_SERVOS],
+    /// A conditional write: take the goals only if the servos are still in the state a reply
+    /// named ([`ServoBusState::state_id`]); else move nothing and reply `stale`. 0: always.
+    pub if_state: u64,
 }
 
 impl ServoBusWrite {
@@ -38,6 +41,7 @@ impl ServoBusWrite {
             write: u8::from(goals.is_some()),
             ids: [0; MAX_SERVOS],
             goal_position: [0; MAX_SERVOS],
+            if_state: 0,
         };
         m.ids[..count].copy_from_slice(&ids[..count]);
         if let Some(g) = goals {
@@ -45,6 +49,13 @@ impl ServoBusWrite {
             m.goal_position[..n].copy_from_slice(&g[..n]);
         }
         m
+    }
+
+    /// This write, taken only if the servos are still in state `state_id` (a reply's
+    /// [`ServoBusState::state_id`]): a step planned on a known state needs no read first.
+    pub fn if_unchanged(mut self, state_id: u64) -> Self {
+        self.if_state = state_id;
+        self
     }
 }
 
@@ -65,6 +76,12 @@ pub struct ServoBusState {
     pub load: [u16; MAX_SERVOS],
     /// Simulated time after the command took effect, ns.
     pub sim_time_ns: u64,
+    /// The servos' state after the command: it changes with every change of the simulated
+    /// rig (a motion, a scene reset), never repeats, and is never 0.
+    pub state_id: u64,
+    /// 1: a conditional write ([`ServoBusWrite::if_state`]) found the state changed and moved
+    /// nothing; the reply reports the present state.
+    pub stale: u8,
 }
 
 impl_message!(ServoBusWrite, ServoBusState);
@@ -100,6 +117,7 @@ mod tests {
         );
         let r = ServoBusWrite::new(h, &[7], None);
         assert_eq!((r.count, r.write, r.goal_position), (1, 0, [0; MAX_SERVOS]));
+        assert_eq!((w.if_state, w.if_unchanged(5).if_state), (0, 5));
         let many = [5u8; MAX_SERVOS + 3];
         assert_eq!(
             ServoBusWrite::new(h, &many, None).count as usize,

@@ -38,12 +38,14 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 Err(RuntimeError::Shutdown) => return Ok(()),
                 r => r.context("connecting the S0 sim arm backend to the rig's simulator")?,
             };
+            // The Dynamixel arm's joint grid on the sim rig too: the same goals either way.
             let driver = S0Driver::new(
                 s.motion,
                 tool,
                 f64::from(s.reach_tolerance_m),
                 s.orientation_tolerance_rad,
-            );
+            )
+            .with_joint_grid(s.dynamixel.grid());
             serve_s0(&actor, driver)
         }
         (Mode::Graspability, Backend::Dynamixel) => {
@@ -55,7 +57,8 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 joints,
                 f64::from(s.reach_tolerance_m),
                 s.orientation_tolerance_rad,
-            );
+            )
+            .with_joint_grid(s.dynamixel.grid());
             serve_s0(&actor, driver)
         }
         // Refused by `Config::validate`.

@@ -60,7 +60,8 @@ pub struct Config {
     pub orientation_tolerance_deg: f64,
     /// S0 motion settings (used in `graspability` mode).
     pub motion: MotionConfig,
-    /// The Cyton's Dynamixel bus (`backend = "dynamixel"`).
+    /// The Cyton's Dynamixel bus (`backend = "dynamixel"`); in `graspability` mode its joint
+    /// mapping is also the joint grid every goal is snapped onto, on either backend.
     pub dynamixel: ArmDynamixel,
 }
 
@@ -101,7 +102,7 @@ pub struct Settings {
     pub orientation_tolerance_rad: f64,
     /// S0 motion settings, validated.
     pub motion: MotionConfig,
-    /// The Cyton's Dynamixel bus, validated when it is the backend.
+    /// The Cyton's Dynamixel bus, validated in `graspability` mode.
     pub dynamixel: ArmDynamixel,
 }
 
@@ -187,16 +188,16 @@ impl Config {
             });
         }
         self.motion.validate().map_err(ConfigError::Motion)?;
-        if self.backend == Backend::Dynamixel {
-            if self.mode != Mode::Graspability {
-                return Err(ConfigError::Dynamixel(
-                    "drives S0's Cyton (mode `graspability`); S1's ABB arm has no Dynamixel bus"
-                        .into(),
-                ));
-            }
-            if let Some(p) = self.dynamixel.problem() {
-                return Err(ConfigError::Dynamixel(p));
-            }
+        if self.backend == Backend::Dynamixel && self.mode != Mode::Graspability {
+            return Err(ConfigError::Dynamixel(
+                "drives S0's Cyton (mode `graspability`); S1's ABB arm has no Dynamixel bus".into(),
+            ));
+        }
+        // S0 on either backend: the joint grid comes from this section.
+        if self.mode == Mode::Graspability
+            && let Some(p) = self.dynamixel.problem()
+        {
+            return Err(ConfigError::Dynamixel(p));
         }
         Ok(Settings {
             mode: self.mode,

@@ -9,12 +9,16 @@
 //! shoulder_roll limits of ±2.7 rad (300° is ±2.62 rad). Joint limits (SPEC §5) are hard
 //! limits on the bus client: a goal outside them is refused before any byte is sent. Torque
 //! goes off on any bus fault and when the backend is dropped.
+//!
+//! [`JointGrid`]: the angles the servos can stand at (0.088° steps by default). The S0 driver
+//! snaps every commanded joint goal onto it whatever its backend, so the `sim` backend
+//! commands exactly what this one can reach and both move the simulated tool to the same
+//! forward kinematics, bit for bit (issue 6's parity).
 
-use std::f64::consts::PI;
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
-use temper_protocol::cyton::{self, JOINT_COUNT, JOINT_LIMITS, JOINT_NAMES, Joints};
+use temper_protocol::cyton::{self, JOINT_COUNT, JOINT_LIMITS, JOINT_NAMES, JointGrid, Joints};
 use temper_protocol::s0_scene::pose_to_wire;
 use temper_servo_bus::{BusClient, BusConfig, BusFault};
 
@@ -44,13 +48,21 @@ impl Default for ArmDynamixel {
                 ..BusConfig::default()
             },
             joint_ids: [0, 1, 2, 3, 4, 5, 6],
-            zero_count: 2048,
-            counts_per_rad: 4096.0 / (2.0 * PI),
+            zero_count: JointGrid::default().zero_count,
+            counts_per_rad: JointGrid::default().counts_per_rad,
         }
     }
 }
 
 impl ArmDynamixel {
+    /// The joint angles these servos can stand at.
+    pub fn grid(&self) -> JointGrid {
+        JointGrid {
+            zero_count: self.zero_count,
+            counts_per_rad: self.counts_per_rad,
+        }
+    }
+
     /// Why this configuration cannot drive the arm, if it cannot.
     pub fn problem(&self) -> Option<String> {
         if let Err(e) = self.bus.validate() {
@@ -65,31 +77,17 @@ impl ArmDynamixel {
                 self.joint_ids
             ));
         }
-        if !(self.counts_per_rad.is_finite() && self.counts_per_rad > 0.0) {
-            return Some(format!(
-                "counts_per_rad {} must be positive",
-                self.counts_per_rad
-            ));
-        }
-        for (name, lim) in JOINT_NAMES.iter().zip(JOINT_LIMITS) {
-            if lim.iter().any(|r| self.count(*r).is_none()) {
-                return Some(format!(
-                    "{name}'s limits {lim:?} rad fall outside 0–4095 counts"
-                ));
-            }
-        }
-        None
+        self.grid().problem()
     }
 
     /// The goal count of `rad`, if it is one.
     pub fn count(&self, rad: f64) -> Option<u16> {
-        let c = (f64::from(self.zero_count) + rad * self.counts_per_rad).round();
-        (c.is_finite() && (0.0..=4095.0).contains(&c)).then_some(c as u16)
+        self.grid().count(rad)
     }
 
     /// The angle of a present position, rad.
     pub fn rad(&self, count: u16) -> f64 {
-        (f64::from(count) - f64::from(self.zero_count)) / self.counts_per_rad
+        self.grid().rad(count)
     }
 }
 

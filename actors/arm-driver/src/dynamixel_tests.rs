@@ -1,3 +1,5 @@
+use std::f64::consts::PI;
+
 use temper_protocol::cyton::READY;
 use temper_protocol::grasp::Approach;
 use temper_protocol::s0_trial::S0Step;

@@ -10,7 +10,9 @@
 //!
 //! In `graspability` mode ([`Mode`]) the actor serves S0's trial steps instead ([`S0Driver`]):
 //! Reach plans the trial and moves to the grasp, Lift lifts it, Home retreats and goes home,
-//! each planned step one motion of the simulator's tool ([`SimTool`]).
+//! each planned step one motion of the simulator's tool ([`SimTool`]) or of the joint servos
+//! ([`DynamixelJoints`]). On either backend every joint goal is snapped onto the servos'
+//! counts ([`JointGrid`]), so a sim rig and a Dynamixel rig get the same goals.
 //!
 //! Pure logic — [`Envelope`], [`RigGeometry`], [`Planner`], [`Driver`], the S0 motions,
 //! [`S0Driver`] — is tested without IPC; [`run`] wires it to iceoryx2.
@@ -49,6 +51,7 @@ pub use s0_backend::{ToolBackend, ToolMove, ToolState};
 pub use s0_driver::{S0Driver, S0Refusal};
 pub use s0_sim::SimTool;
 pub use sim::SimArm;
+pub use temper_protocol::cyton::JointGrid;
 
 pub use approach::{Approach, GraspAction, PairError, PairGoal};
 pub use grasp_plan::{Plan, plan_grasp, plan_home};

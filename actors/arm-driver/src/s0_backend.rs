@@ -1,5 +1,6 @@
 //! The interface of an S0 arm backend: it moves the Cyton's tool to the end of one planned
-//! trajectory (sim today: the simulator's tool link; a Dynamixel arm later).
+//! trajectory (`sim`: the simulator's tool link, [`crate::SimTool`]; `dynamixel`: the joint
+//! servos, [`crate::DynamixelJoints`]).
 
 use temper_protocol::cyton::Joints;
 use temper_protocol::grasp::Approach;

@@ -17,6 +17,7 @@ use crate::motion_config::MotionConfig;
 use crate::motion_error::{Goal, MotionError};
 use crate::s0_backend::{ToolBackend, ToolMove};
 use crate::trajectory::{TrajectoryError, joint_trajectory};
+use temper_protocol::cyton::JointGrid;
 
 /// Why an S0 goal was refused; the arm did not move.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -116,8 +117,13 @@ impl Pending {
 /// trial ended without Home, e.g. aborted) first moves home, so that every trial is planned
 /// from home and its poses do not depend on what happened before. After a fault the driver
 /// assumes the arm went where it was sent.
+///
+/// With a [`JointGrid`] ([`S0Driver::with_joint_grid`]) every joint goal, home included, is
+/// snapped onto the servos' counts before it is sent: the arm can stand nowhere else, and a
+/// sim rig then gets exactly the goals a Dynamixel arm would.
 pub struct S0Driver<B> {
     cfg: MotionConfig,
+    grid: Option<JointGrid>,
     backend: B,
     position_tolerance_m: f64,
     orientation_tolerance_rad: f64,
@@ -139,12 +145,23 @@ impl<B: ToolBackend> S0Driver<B> {
         Self {
             tool_pose: pose_to_wire(&cyton::fk(&joints)),
             cfg,
+            grid: None,
             backend,
             position_tolerance_m,
             orientation_tolerance_rad,
             joints,
             pending: None,
         }
+    }
+
+    /// This driver commanding only joints on `grid` (home snapped onto it too).
+    pub fn with_joint_grid(mut self, grid: JointGrid) -> Self {
+        let home = grid.snap(&self.cfg.home_joints);
+        self.cfg.home_joints = home;
+        self.joints = home;
+        self.tool_pose = pose_to_wire(&cyton::fk(&home));
+        self.grid = Some(grid);
+        self
     }
 
     /// The joints the driver believes the arm is at, rad.
@@ -160,6 +177,11 @@ impl<B: ToolBackend> S0Driver<B> {
     /// The backend.
     pub fn backend(&self) -> &B {
         &self.backend
+    }
+
+    /// The backend, to act on its device between goals (tests: a twin rig).
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
     }
 
     /// Serves one goal; the status echoes the goal's header.
@@ -307,15 +329,16 @@ impl<B: ToolBackend> S0Driver<B> {
     fn execute(&mut self, legs: &[Leg], approach: Approach) -> Result<f64, Failure> {
         let mut total = 0.0;
         for leg in legs {
-            let pose = cyton::fk(&leg.joints);
+            let joints = self.grid.map_or(leg.joints, |g| g.snap(&leg.joints));
+            let pose = cyton::fk(&joints);
             let m = ToolMove {
                 tool_pose: pose_to_wire(&pose),
-                joints: leg.joints,
+                joints,
                 duration_s: leg.duration_s,
                 step: leg.step,
                 approach,
             };
-            self.joints = leg.joints;
+            self.joints = joints;
             let state = self.backend.move_tool(&m).map_err(Failure::Fault)?;
             self.verify(&pose, &state.tool_pose)
                 .map_err(Failure::Fault)?;

@@ -274,3 +274,48 @@ fn backend_failures_are_faults_and_drop_the_plan() {
             .starts_with("the arm reported an unusable tool pose")
     );
 }
+
+#[test]
+fn with_a_joint_grid_every_goal_is_a_servo_count_and_home_stays_home() {
+    let grid = crate::dynamixel::ArmDynamixel::default().grid();
+    let mut d = driver().with_joint_grid(grid);
+    let home = grid.snap(&MotionConfig::default().home_joints);
+    assert_ne!(
+        home,
+        MotionConfig::default().home_joints,
+        "home is off the grid"
+    );
+    assert_eq!(d.joints(), home);
+    let pair = cube_pair(0.7);
+    for (seq, step) in [(1, S0Step::Reach), (2, S0Step::Lift), (3, S0Step::Home)] {
+        let s = d.handle(&goal(seq, step, 3, pair));
+        assert_eq!(outcome(&s), Some(ArmOutcome::Reached), "{:?}", s.reason);
+    }
+    let m = &d.backend().moves;
+    assert_eq!(
+        m.len(),
+        5,
+        "no homing first: the driver starts at the snapped home"
+    );
+    for m in m {
+        for (q, [lo, hi]) in m.joints.iter().zip(cyton::JOINT_LIMITS) {
+            let c = grid
+                .count(*q)
+                .unwrap_or_else(|| panic!("{q} rad has a count"));
+            assert_eq!(
+                grid.rad(c).to_bits(),
+                q.to_bits(),
+                "{q} rad is a count's angle"
+            );
+            assert!((lo..=hi).contains(q), "{q} within [{lo}, {hi}]");
+        }
+        assert_eq!(m.tool_pose, pose_to_wire(&cyton::fk(&m.joints)));
+    }
+    assert_eq!(m[4].joints, home);
+    // Snapping is idempotent, and it keeps a joint at its limit inside it.
+    assert_eq!(grid.snap(&home), home);
+    let mut edge = home;
+    edge[3] = 1.5; // elbow_pitch's upper limit (SPEC §5): its nearest count lies beyond.
+    assert!(grid.rad(grid.count(1.5).unwrap_or(0)) > 1.5);
+    assert!(grid.snap(&edge)[3] <= 1.5);
+}

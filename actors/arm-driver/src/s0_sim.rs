@@ -4,7 +4,7 @@ use std::time::Duration;
 
 use temper_protocol::Header;
 use temper_protocol::s0_trial::{SimToolCommand, SimToolCommandTopic, SimToolStateTopic};
-use temper_runtime::{Actor, Receiver, RuntimeError, Sender, SpinBudget};
+use temper_runtime::{Actor, Receiver, RuntimeError, Sender};
 
 use crate::backend::BackendFault;
 use crate::s0_backend::{ToolBackend, ToolMove, ToolState, approach_wire};
@@ -59,12 +59,7 @@ impl ToolBackend for SimTool<'_> {
             .map_err(fault)?;
         let state = self
             .rx
-            .recv_reply(
-                self.actor,
-                self.seq,
-                self.reply_timeout,
-                SpinBudget::default(),
-            )
+            .recv_reply(self.actor, self.seq, self.reply_timeout, self.actor.spin())
             .map_err(fault)?;
         Ok(ToolState {
             tool_pose: state.tool_pose,

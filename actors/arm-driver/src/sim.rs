@@ -5,7 +5,7 @@ use std::time::Duration;
 use temper_protocol::Header;
 use temper_protocol::arm::{SimArmCommand, SimArmCommandTopic, SimArmStateTopic};
 use temper_runtime::channel::Role;
-use temper_runtime::{Actor, Receiver, RuntimeError, Sender, SpinBudget};
+use temper_runtime::{Actor, Receiver, RuntimeError, Sender};
 
 use crate::backend::{ArmBackend, BackendFault};
 
@@ -74,12 +74,7 @@ impl ArmBackend for SimArm<'_> {
             .map_err(fault)?;
         let state = self
             .rx
-            .recv_reply(
-                self.actor,
-                self.seq,
-                self.reply_timeout,
-                SpinBudget::default(),
-            )
+            .recv_reply(self.actor, self.seq, self.reply_timeout, self.actor.spin())
             .map_err(fault)?;
         Ok(state.position_m)
     }

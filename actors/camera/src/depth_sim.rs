@@ -17,7 +17,7 @@ use temper_protocol::s0_world::{ObjectKind, XTION};
 use temper_protocol::seed::mix64;
 use temper_runtime::channel::Role;
 use temper_runtime::frame_channel::FrameSender;
-use temper_runtime::{Actor, Receiver, Sender, SpinBudget};
+use temper_runtime::{Actor, Receiver, Sender};
 use temper_simulator::s0::{
     Bodies, DepthCamera, Frame, RenderConfig, SceneObject, TABLE, render_into,
 };
@@ -132,9 +132,9 @@ impl SimDepth {
     ) -> Result<usize, DepthError> {
         let h = req.header;
         self.world_tx.request(WorldRequest { header: h })?;
-        let world =
-            self.world_rx
-                .recv_reply(actor, h.seq, self.reply_timeout, SpinBudget::default())?;
+        let world = self
+            .world_rx
+            .recv_reply(actor, h.seq, self.reply_timeout, actor.spin())?;
         let objects: Vec<SceneObject> = match ObjectKind::from_wire(world.object) {
             Some(kind) => {
                 let pose = pose_from_wire(world.pose).ok_or(DepthError::BadPose(world.pose))?;

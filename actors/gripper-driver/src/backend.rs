@@ -89,6 +89,21 @@ pub trait GripperBackend {
     /// Writes both goal positions and returns the readings once the motion took effect.
     fn write_goals(&mut self, goals: [u16; 2]) -> Result<FingerReadings, BackendFault>;
 
+    /// One step: `plan` turns the present readings into goals (`None`: nothing moves), which
+    /// are written. Returns the readings after the step. By default a read, then a write (a
+    /// real finger's position must be read: an object may hold it); a bus that can write on
+    /// condition of a known state saves the read ([`crate::SimBackend`]).
+    fn step(
+        &mut self,
+        plan: &mut dyn FnMut(&FingerReadings) -> Option<[u16; 2]>,
+    ) -> Result<FingerReadings, BackendFault> {
+        let now = self.read()?;
+        match plan(&now) {
+            Some(goals) => self.write_goals(goals),
+            None => Ok(now),
+        }
+    }
+
     /// Tags the following bus traffic with the trace id of the command being served.
     fn set_trace(&mut self, _trace_id: u64) {}
 }

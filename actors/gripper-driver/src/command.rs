@@ -94,16 +94,16 @@ impl<B: GripperBackend> GripperService<B> {
             GripperRequest::Close => return self.reject(cmd, CommandError::CloseOnTwoFinger),
             GripperRequest::Query => self.backend.read(),
             GripperRequest::Open => self.backend.write_goals(self.fingers.open_goals()),
-            GripperRequest::Step(action) => self.backend.read().and_then(|now| {
-                let plan = self.fingers.plan_step(action, &now);
-                clamped = plan.clamped;
-                // A step that moves nothing costs no bus time: the fingers stay at their limits.
-                if plan.moves_any(&now) {
-                    self.backend.write_goals(plan.goals)
-                } else {
-                    Ok(now)
-                }
-            }),
+            GripperRequest::Step(action) => {
+                let fingers = &self.fingers;
+                self.backend.step(&mut |now| {
+                    let plan = fingers.plan_step(action, now);
+                    clamped = plan.clamped;
+                    // A step that moves nothing costs no bus time: the fingers stay at their
+                    // limits.
+                    plan.moves_any(now).then_some(plan.goals)
+                })
+            }
         };
         match result {
             Ok(readings) => {

@@ -37,4 +37,4 @@ pub use cyton_gripper::{CytonGripper, CytonRequest, decode_cyton};
 pub use dynamixel_backend::{DynamixelCyton, DynamixelFingers};
 pub use plan::StepPlan;
 pub use serve::run;
-pub use sim_backend::{SimBackend, SimCytonBackend, reading_from, readings_from};
+pub use sim_backend::{BusLink, SimBackend, SimBus, SimCytonBackend, reading_from, readings_from};

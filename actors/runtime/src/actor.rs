@@ -10,10 +10,13 @@ use serde::de::DeserializeOwned;
 use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::control::{ActorKind, Heartbeat, HeartbeatTopic};
 
-use crate::channel::{Role, Wakeable};
+use crate::channel::{Role, SpinBudget, Wakeable};
 use crate::control_channel::ControlSender;
 use crate::shutdown::Shutdown;
 use crate::{Domain, RuntimeError, logging};
+
+/// The longest a serving loop waits before it looks at heartbeats and shutdown again.
+const TICK: Duration = Duration::from_millis(100);
 
 /// How often an actor says it is alive.
 pub const HEARTBEAT_PERIOD: Duration = Duration::from_millis(500);
@@ -30,6 +33,9 @@ pub struct ActorArgs {
     /// The protocol version to speak: [`PROTOCOL_VERSION`] unless a test pretends to be a
     /// build of another version.
     pub protocol_version: u32,
+    /// How long the actor spins on its inputs before it blocks: in its serving loop and on its
+    /// peers' replies ([`Actor::spin`]). Zero: block at once, burning no CPU when idle.
+    pub spin: Duration,
 }
 
 impl ActorArgs {
@@ -40,6 +46,7 @@ impl ActorArgs {
             rig: rig.into(),
             config: None,
             protocol_version: PROTOCOL_VERSION,
+            spin: Duration::ZERO,
         }
     }
 
@@ -69,6 +76,7 @@ pub struct Actor {
     kind: ActorKind,
     rig: String,
     version: u32,
+    spin: SpinBudget,
     config: Config,
     shutdown: Shutdown,
     heartbeat: OnceCell<ControlSender<HeartbeatTopic>>,
@@ -105,6 +113,7 @@ impl Actor {
             kind,
             rig: args.rig.clone(),
             version: args.protocol_version,
+            spin: SpinBudget(args.spin),
             config,
             shutdown,
             heartbeat: OnceCell::new(),
@@ -131,6 +140,11 @@ impl Actor {
     /// The protocol version this actor speaks.
     pub fn protocol_version(&self) -> u32 {
         self.version
+    }
+
+    /// How long this actor spins on an input before it blocks ([`ActorArgs::spin`]).
+    pub fn spin(&self) -> SpinBudget {
+        self.spin
     }
 
     /// The iceoryx2 node.
@@ -175,9 +189,10 @@ impl Actor {
         }
     }
 
-    /// The event loop of a serving actor: blocks on the listeners of `sources` (no busy loop)
-    /// and calls `on_wake` after each wake-up, with their events drained. `on_wake` then reads
-    /// every receiver with `try_recv`. Returns when `on_wake` says [`Flow::Stop`] or on shutdown.
+    /// The event loop of a serving actor: spins on `sources` for the actor's spin budget
+    /// ([`Actor::spin`]; none by default), then blocks on their listeners, and calls `on_wake`
+    /// after each wake-up, with their events drained. `on_wake` then reads every receiver with
+    /// `try_recv`. Returns when `on_wake` says [`Flow::Stop`] or on shutdown.
     pub fn serve<E: From<RuntimeError>>(
         &self,
         sources: &[&dyn Wakeable],
@@ -197,16 +212,15 @@ impl Actor {
         }
         // The tick bounds every wait, so shutdown and heartbeats are never starved.
         let _tick = waitset
-            .attach_interval(Duration::from_millis(100))
+            .attach_interval(TICK)
             .map_err(|e| RuntimeError::ipc("tick", e))?;
         loop {
-            // An interrupted wait (a signal) returns early with Ok; the flag below decides.
-            waitset
-                .wait_and_process_once_with_timeout(
-                    |_| CallbackProgression::Continue,
-                    Duration::from_millis(100),
-                )
-                .map_err(|e| RuntimeError::ipc("waiting", e))?;
+            if !self.spin_until_pending(sources, TICK) {
+                // An interrupted wait (a signal) returns early with Ok; the flag below decides.
+                waitset
+                    .wait_and_process_once_with_timeout(|_| CallbackProgression::Continue, TICK)
+                    .map_err(|e| RuntimeError::ipc("waiting", e))?;
+            }
             for s in sources {
                 match s.listener().try_wait(|_| {}) {
                     Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
@@ -220,6 +234,26 @@ impl Actor {
             if on_wake()? == Flow::Stop {
                 return Ok(());
             }
+        }
+    }
+
+    /// Spins until one of `sources` has a message queued (true), for the spin budget but at
+    /// most `slice`, so heartbeats and shutdown are never starved.
+    fn spin_until_pending(&self, sources: &[&dyn Wakeable], slice: Duration) -> bool {
+        let budget = self.spin.0.min(slice);
+        if budget.is_zero() {
+            return false;
+        }
+        let start = Instant::now();
+        loop {
+            if sources.iter().any(|s| s.has_pending()) {
+                return true;
+            }
+            let spun = start.elapsed();
+            if spun >= budget || self.shutdown_requested() {
+                return false;
+            }
+            SpinBudget::turn(spun);
         }
     }
 }

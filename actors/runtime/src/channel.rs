@@ -27,6 +27,22 @@ use crate::{Actor, RuntimeError, now_ns};
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct SpinBudget(pub Duration);
 
+impl SpinBudget {
+    /// How long a spin only pauses the core: a peer running on another core answers well
+    /// within it (the busy-poll floor is about 1 µs).
+    const PURE: Duration = Duration::from_micros(10);
+
+    /// One turn of a spin that began `spun` ago: a pause for the core, and past [`Self::PURE`]
+    /// a yield too, so a peer waiting for this core (the simulator sharing the driver's) runs
+    /// at once instead of at the next scheduler tick.
+    pub fn turn(spun: Duration) {
+        std::hint::spin_loop();
+        if spun >= Self::PURE {
+            std::thread::yield_now();
+        }
+    }
+}
+
 /// Whether an endpoint creates its service or waits for a peer to have created it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Role {
@@ -331,6 +347,10 @@ impl<T: Topic> Sender<T> {
 pub trait Wakeable {
     /// The listener to attach.
     fn listener(&self) -> &Listener<Ipc>;
+
+    /// Whether a message is queued (what a spinning loop polls, in shared memory, with no
+    /// system call). An error reads as true, so the next receive reports it.
+    fn has_pending(&self) -> bool;
 }
 
 /// The receiving end of a data-plane topic.
@@ -401,7 +421,7 @@ impl<T: Topic> Receiver<T> {
                 return Err(RuntimeError::Shutdown);
             }
             if elapsed < spin.0 {
-                std::hint::spin_loop();
+                SpinBudget::turn(elapsed);
                 continue;
             }
             block_on(&self.listener, &self.name, timeout - elapsed)?;
@@ -418,5 +438,9 @@ impl<T: Topic> Receiver<T> {
 impl<T: Topic> Wakeable for Receiver<T> {
     fn listener(&self) -> &Listener<Ipc> {
         &self.listener
+    }
+
+    fn has_pending(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(true)
     }
 }

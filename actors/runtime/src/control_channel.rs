@@ -116,4 +116,8 @@ impl<T: ControlTopic> Wakeable for ControlReceiver<T> {
     fn listener(&self) -> &Listener<Ipc> {
         &self.listener
     }
+
+    fn has_pending(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(true)
+    }
 }

@@ -166,4 +166,8 @@ impl Wakeable for FrameReceiver {
     fn listener(&self) -> &Listener<Ipc> {
         &self.listener
     }
+
+    fn has_pending(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(true)
+    }
 }

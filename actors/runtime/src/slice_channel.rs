@@ -200,4 +200,8 @@ impl<H: SliceHeader> Wakeable for SliceReceiver<H> {
     fn listener(&self) -> &Listener<Ipc> {
         &self.listener
     }
+
+    fn has_pending(&self) -> bool {
+        self.subscriber.has_samples().unwrap_or(true)
+    }
 }

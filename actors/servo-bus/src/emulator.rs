@@ -1,5 +1,10 @@
 //! An emulated bus on a pseudo-terminal: a thread serves a [`Device`] on the master end, and
 //! a host client opens the slave end (its path) exactly as it would a USB2Dynamixel.
+//!
+//! A pseudo-terminal has one opener, so a bus that two host processes drive gets one port
+//! each ([`EmulatedBus::add_port`]): two adapters on the same servo chain. Each port frames
+//! its own bytes; a packet is served whole under the device's lock, so the hosts' packets
+//! interleave only between packets, as on a half-duplex bus whose hosts take turns.
 
 use std::io::{ErrorKind, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -27,19 +32,37 @@ pub enum EmulatorError {
     Thread(String),
 }
 
-/// A running emulated bus.
-pub struct EmulatedBus<M: ServoModel + 'static> {
-    device: Arc<Mutex<Device<M>>>,
-    stop: Arc<AtomicBool>,
+/// One pseudo-terminal onto the bus and the thread serving it.
+struct Port {
     thread: Option<JoinHandle<()>>,
     path: String,
     /// Held so the slave end stays open (a pty master reads EIO while no one holds it).
     slave: Option<TTYPort>,
 }
 
+/// A running emulated bus.
+pub struct EmulatedBus<M: ServoModel + 'static> {
+    device: Arc<Mutex<Device<M>>>,
+    stop: Arc<AtomicBool>,
+    /// The first is [`EmulatedBus::spawn`]'s; more come from [`EmulatedBus::add_port`].
+    ports: Vec<Port>,
+}
+
 impl<M: ServoModel + 'static> EmulatedBus<M> {
     /// Opens a pseudo-terminal pair and serves `device` on it.
     pub fn spawn(device: Device<M>) -> Result<Self, EmulatorError> {
+        let mut bus = Self {
+            device: Arc::new(Mutex::new(device)),
+            stop: Arc::new(AtomicBool::new(false)),
+            ports: Vec::with_capacity(1),
+        };
+        bus.add_port()?;
+        Ok(bus)
+    }
+
+    /// Opens one more pseudo-terminal onto the same bus (its servos, tables and faults) for a
+    /// second host; returns its path.
+    pub fn add_port(&mut self) -> Result<String, EmulatorError> {
         let (mut master, slave) = TTYPort::pair().map_err(|e| EmulatorError::Pty(e.to_string()))?;
         let path = slave
             .name()
@@ -47,34 +70,38 @@ impl<M: ServoModel + 'static> EmulatedBus<M> {
         master
             .set_timeout(IDLE)
             .map_err(|e| EmulatorError::Pty(e.to_string()))?;
-        let device = Arc::new(Mutex::new(device));
-        let stop = Arc::new(AtomicBool::new(false));
         let thread = {
-            let (device, stop) = (Arc::clone(&device), Arc::clone(&stop));
+            let (device, stop) = (Arc::clone(&self.device), Arc::clone(&self.stop));
             std::thread::Builder::new()
                 .name("servo-bus-emulator".into())
                 .spawn(move || serve(&mut master, &device, &stop))
                 .map_err(|e| EmulatorError::Thread(e.to_string()))?
         };
-        tracing::info!(%path, "emulated servo bus serving");
-        Ok(Self {
-            device,
-            stop,
+        tracing::info!(%path, port = self.ports.len(), "emulated servo bus serving");
+        self.ports.push(Port {
             thread: Some(thread),
-            path,
+            path: path.clone(),
             slave: Some(slave),
-        })
+        });
+        Ok(path)
     }
 
-    /// The pseudo-terminal a host opens (`/dev/pts/N`).
+    /// The pseudo-terminal a host opens (`/dev/pts/N`): the first port's.
     pub fn path(&self) -> &str {
-        &self.path
+        self.ports.first().map_or("", |p| p.path.as_str())
     }
 
-    /// The slave end itself, for a client in this process (then nobody else holds it).
+    /// The path of port `index` (0: [`EmulatedBus::path`]), if there is one.
+    pub fn port_path(&self, index: usize) -> Option<&str> {
+        self.ports.get(index).map(|p| p.path.as_str())
+    }
+
+    /// The first port's slave end itself, for a client in this process (then nobody else
+    /// holds it).
     pub fn take_port(&mut self) -> Option<Box<dyn SerialPort>> {
-        self.slave
-            .take()
+        self.ports
+            .first_mut()
+            .and_then(|p| p.slave.take())
             .map(|p| Box::new(p) as Box<dyn SerialPort>)
     }
 
@@ -84,18 +111,24 @@ impl<M: ServoModel + 'static> EmulatedBus<M> {
         self.device.lock().ok()
     }
 
-    /// Whether the serving thread still runs.
+    /// Whether every port's serving thread still runs.
     pub fn is_running(&self) -> bool {
-        self.thread.as_ref().is_some_and(|t| !t.is_finished())
+        !self.ports.is_empty()
+            && self
+                .ports
+                .iter()
+                .all(|p| p.thread.as_ref().is_some_and(|t| !t.is_finished()))
     }
 
-    /// Stops serving and waits for the thread.
+    /// Stops serving and waits for the threads.
     pub fn stop(&mut self) {
         self.stop.store(true, Ordering::Relaxed);
-        if let Some(t) = self.thread.take()
-            && t.join().is_err()
-        {
-            tracing::warn!("the servo-bus emulator thread panicked");
+        for p in &mut self.ports {
+            if let Some(t) = p.thread.take()
+                && t.join().is_err()
+            {
+                tracing::warn!("the servo-bus emulator thread panicked");
+            }
         }
     }
 }

@@ -7,7 +7,8 @@
 //!   SYNC_WRITE (and 2.0 SYNC_READ); [`Device`] answers from emulated control tables
 //!   ([`Addresses`], MX-28 Protocol 1.0 defaults, SPEC §4) around a [`ServoModel`], with
 //!   injectable [`Faults`] (corrupted checksum, dropped reply, error bits, stuck servo).
-//!   [`EmulatedBus`] serves one on a pseudo-terminal.
+//!   [`EmulatedBus`] serves one on a pseudo-terminal, or on one per host when several drive
+//!   the same bus ([`EmulatedBus::add_port`]).
 //! - Host side: [`BusClient`] over a serial port, mapping every failure to a [`BusFault`]
 //!   with its reason, at most one retry, and goals refused outside hard limits before any
 //!   byte is sent.

@@ -255,3 +255,32 @@ fn an_in_process_client_can_take_the_pty_end() {
     bus.stop();
     assert!(!bus.is_running());
 }
+
+#[test]
+fn a_second_port_reaches_the_same_servos() {
+    let (mut bus, mut first) = rig(Protocol::V1, 0);
+    let path = bus.add_port().unwrap_or_else(|e| panic!("{e}"));
+    assert_ne!(path, bus.path());
+    assert_eq!(bus.port_path(1), Some(path.as_str()));
+    assert_eq!(bus.port_path(2), None);
+    let cfg = BusConfig {
+        port: path,
+        addresses: addresses(Protocol::V1),
+        reply_timeout_ms: 30,
+        ..BusConfig::default()
+    };
+    let mut second = BusClient::open(&cfg).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(second.write_goal(2, 1500), Ok(()));
+    assert_eq!(first.read_state(2).map(|s| s.position), Ok(1500));
+    assert_eq!(first.sync_write_goals(&[1, 2], &[1000, 3000]), Ok(()));
+    // A SYNC_WRITE has no reply: a read on its own port orders the other port after it (the
+    // ports' packets have no order but the hosts' own).
+    assert_eq!(first.read_state(1).map(|s| s.position), Ok(1000));
+    let both = second
+        .read_states(&[1, 2])
+        .map(|s| [s[0].position, s[1].position]);
+    assert_eq!(both, Ok([1000, 3000]));
+    assert!(bus.is_running());
+    bus.stop();
+    assert!(!bus.is_running());
+}

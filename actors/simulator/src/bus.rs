@@ -18,6 +18,8 @@ pub(crate) const MAX_GOAL: u16 = 4095;
 /// Serves one servo-bus message: writes the goals of the addressed fingers (when `write` is 1)
 /// and reports their state after the motion. Bad ids, goals or counts set error bits instead
 /// of moving anything, as a Dynamixel would; a count beyond [`MAX_SERVOS`] gets an empty reply.
+/// A conditional write ([`ServoBusWrite::if_state`]) planned on a state that no longer holds
+/// moves nothing and replies `stale` with the present state.
 pub fn serve_gripper_bus(
     world: &mut World,
     servo_ids: [u8; 2],
@@ -30,6 +32,8 @@ pub fn serve_gripper_bus(
         position: [0; MAX_SERVOS],
         load: [0; MAX_SERVOS],
         sim_time_ns: world.sim_time_ns(),
+        state_id: world.state_id(),
+        stale: 0,
     };
     let idle = Motion {
         duration: Duration::ZERO,
@@ -65,7 +69,8 @@ pub fn serve_gripper_bus(
             &reply.error[..count]
         );
     }
-    let motion = if goals.iter().any(Option::is_some) {
+    reply.stale = u8::from(req.write == 1 && req.if_state != 0 && req.if_state != world.state_id());
+    let motion = if reply.stale == 0 && goals.iter().any(Option::is_some) {
         world.write_goals(goals)
     } else {
         idle
@@ -77,6 +82,7 @@ pub fn serve_gripper_bus(
         }
     }
     reply.sim_time_ns = world.sim_time_ns();
+    reply.state_id = world.state_id();
     (reply, motion)
 }
 
@@ -132,6 +138,39 @@ mod tests {
         assert_eq!(&s.position[..2], &[1800, 1950]);
         assert_eq!(m.duration, Duration::ZERO);
         assert_eq!(s.sim_time_ns, 210_000_000);
+    }
+
+    #[test]
+    fn a_conditional_write_moves_only_on_the_state_it_was_planned_on() {
+        let mut w = World::new(&Config::default());
+        let (read, _) = serve_gripper_bus(&mut w, [1, 2], &write(&[1, 2], &[], 0));
+        let (s, m) = serve_gripper_bus(
+            &mut w,
+            [1, 2],
+            &write(&[1, 2], &[1950, 1800], 1).if_unchanged(read.state_id),
+        );
+        assert_eq!((s.stale, &s.position[..2]), (0, &[1950, 1800][..]));
+        assert_eq!(m.duration, Duration::from_millis(210));
+        assert_ne!(s.state_id, read.state_id, "a motion changes the state");
+        // A scene reset behind the driver's back: a write planned before it moves nothing
+        // and reports the open fingers.
+        w.reset(5);
+        let (stale, m) = serve_gripper_bus(
+            &mut w,
+            [1, 2],
+            &write(&[1, 2], &[1900, 1750], 1).if_unchanged(s.state_id),
+        );
+        assert_eq!(stale.stale, 1);
+        assert_eq!(m.duration, Duration::ZERO);
+        assert_eq!(
+            &stale.position[..2],
+            &[w.finger(0).position, w.finger(1).position]
+        );
+        assert_ne!(&stale.position[..2], &[1900, 1750]);
+        assert_eq!(stale.state_id, w.state_id());
+        // Reads are never stale; unconditional writes always move.
+        let (r, _) = serve_gripper_bus(&mut w, [1, 2], &write(&[1, 2], &[], 0).if_unchanged(1));
+        assert_eq!(r.stale, 0);
     }
 
     #[test]

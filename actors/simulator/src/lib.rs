@@ -12,13 +12,16 @@
 //! # Emulator mode (`"servo_bus"`, [`ServoBusConfig`])
 //!
 //! The simulator also presents the rig's servos as Dynamixel servos on pseudo-terminals
-//! ([`EmulatedBuses`]): S1's fingers on one, S0's Cyton gripper servo 7 on another (a host
-//! port has one opener). Each instruction packet goes through the same handler as a gripper-bus
-//! message ([`serve_rig_bus`]), so a driver's Dynamixel backend sees the same physics and
-//! simulated time as its `sim` backend; the clock register (address 248) holds the simulated
-//! ns. The iceoryx2 loop, the smart camera and the buses share the state through
-//! [`SharedRig`]'s locks. Each pty path is written to its `pty_link` file; faults from the
-//! config are injected from the start. Dependency: `temper-servo-bus` (the wire protocol, the
+//! ([`EmulatedBuses`]): S1's fingers on one; S0's Cyton bus (SPEC §5: joints 0–6 and the
+//! gripper 7, one bus) on another, with one port per driver that drives it (a host port has
+//! one opener). A finger or gripper packet goes through the same handler as a gripper-bus
+//! message ([`serve_rig_bus`]); a joint write is one arm motion through the same
+//! [`move_arm`] as a tool-link command, the tool at the forward kinematics of the joints
+//! ([`CytonArmBus`]). So a driver's Dynamixel backend sees the same physics and simulated
+//! time as its `sim` backend; the clock register (address 248) holds the simulated ns. The
+//! iceoryx2 loop, the smart camera and the buses share the state through [`SharedRig`]'s
+//! locks. Each pty path is written to its link file; faults from the config are injected from
+//! the start. Dependency: `temper-servo-bus` (the wire protocol, the
 //! control tables, the pty and the fault injection, shared with the drivers' client).
 //!
 //! # Coin physics: our reading of SPEC §4 (\[I\], every number a [`CoinConfig`] field)
@@ -62,6 +65,7 @@
 mod bus;
 mod coin;
 mod config;
+mod cyton_arm;
 mod emulated_bus;
 mod finger;
 pub mod s0;
@@ -73,6 +77,8 @@ mod smart_camera;
 mod world;
 
 #[cfg(test)]
+mod arm_parity_tests;
+#[cfg(test)]
 mod driver_parity_tests;
 
 pub use bus::{ERR_INSTRUCTION, ERR_RANGE, serve_arm, serve_gripper_bus};
@@ -81,10 +87,12 @@ pub use config::{
     ArmConfig, CoinConfig, Config, ConfigError, FingerLimits, GripperConfig, STEPS,
     SmartCameraConfig, SmartCameraMode,
 };
+pub use cyton_arm::{CytonArmBus, approach_of, joint_ids};
 pub use emulated_bus::{EmulatedBusError, EmulatedBuses, RigServos};
 pub use finger::Finger;
 pub use s0_link::{
-    ToolCommandError, serve_object_reset, serve_rig_bus, serve_tool, serve_world, tool_move,
+    ArmMove, ToolCommandError, move_arm, serve_object_reset, serve_rig_bus, serve_tool,
+    serve_world, tool_move,
 };
 pub use serve::run;
 pub use servo_bus_config::{FaultConfig, FaultName, ServoBusConfig};

@@ -1,12 +1,13 @@
 //! The S0 rig's links, as messages (DESIGN "One S0 trial"): object resets, the arm sim
 //! backend's tool link, the Cyton gripper's servo on the gripper bus (next to S1's finger
 //! servos), and the world state the camera renders. The trial's state is [`RigState`]'s; the
-//! clock is the [`World`]'s, one per rig.
+//! clock is the [`World`]'s, one per rig. What an arm motion does is [`move_arm`]'s alone,
+//! whether the tool link or the emulated joint servos ([`crate::CytonArmBus`]) commanded it.
 
 use std::time::Duration;
 
 use nalgebra::Isometry3;
-use temper_protocol::cyton::GRIPPER_SERVO_ID;
+use temper_protocol::cyton::{GRIPPER_SERVO_ID, Joints};
 use temper_protocol::s0_scene::{
     ObjectReset, WorldRequest, WorldState, pose_from_wire, pose_to_wire,
 };
@@ -34,13 +35,34 @@ pub enum ToolCommandError {
     /// The duration is negative, NaN or infinite.
     #[error("duration {0} s is not a finite, non-negative number")]
     BadDuration(f64),
+    /// A joint angle is NaN or infinite.
+    #[error("joints {0:?} rad are not all finite")]
+    BadJoints(Joints),
 }
 
-/// The tool pose, the Reach's approach (`None` for the other steps) and the duration.
-type ToolMove = (Isometry3<f64>, Option<Approach>, f64);
+/// One motion of the S0 arm, however it was commanded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ArmMove {
+    /// The tool pose at the end (tool frame → world).
+    pub tool: Isometry3<f64>,
+    /// The joint angles at the end, rad.
+    pub joints: Joints,
+    /// The approach ω of a Reach's motion; `None` for the other steps.
+    pub reach: Option<Approach>,
+    /// Simulated time the motion takes, s (finite, non-negative).
+    pub duration_s: f64,
+}
+
+/// What an arm motion does to the rig: the tool (and a held object) and the joints go to
+/// their end, a Reach sets the approach, and the clock advances by the duration. The one
+/// code path of the tool link ([`serve_tool`]) and the emulated joint servos.
+pub fn move_arm(world: &mut World, rig: &mut RigState, m: &ArmMove) -> Motion {
+    rig.tool_moved(m.tool, &m.joints, m.reach);
+    world.elapse(m.duration_s)
+}
 
 /// Decodes a tool command, or names what is wrong with it.
-pub fn tool_move(req: &SimToolCommand) -> Result<ToolMove, ToolCommandError> {
+pub fn tool_move(req: &SimToolCommand) -> Result<ArmMove, ToolCommandError> {
     let pose = pose_from_wire(req.tool_pose).ok_or(ToolCommandError::BadPose(req.tool_pose))?;
     let step = S0Step::from_wire(req.step).ok_or(ToolCommandError::UnknownStep(req.step))?;
     let reach = match (step, req.approach) {
@@ -52,7 +74,15 @@ pub fn tool_move(req: &SimToolCommand) -> Result<ToolMove, ToolCommandError> {
     if !(req.duration_s.is_finite() && req.duration_s >= 0.0) {
         return Err(ToolCommandError::BadDuration(req.duration_s));
     }
-    Ok((pose, reach, req.duration_s))
+    if !req.joints.iter().all(|q| q.is_finite()) {
+        return Err(ToolCommandError::BadJoints(req.joints));
+    }
+    Ok(ArmMove {
+        tool: pose,
+        joints: req.joints,
+        reach,
+        duration_s: req.duration_s,
+    })
 }
 
 fn idle() -> Motion {
@@ -103,10 +133,7 @@ pub fn serve_tool(
     req: &SimToolCommand,
 ) -> (SimToolState, Motion) {
     let motion = match tool_move(req) {
-        Ok((pose, reach, duration_s)) => {
-            rig.tool_moved(pose, reach);
-            world.elapse(duration_s)
-        }
+        Ok(m) => move_arm(world, rig, &m),
         Err(e) => {
             tracing::warn!("tool command {} not executed: {e}", req.header.seq);
             idle()
@@ -152,6 +179,8 @@ pub fn serve_rig_bus(
         position: [0; MAX_SERVOS],
         load: [0; MAX_SERVOS],
         sim_time_ns: 0,
+        state_id: 0,
+        stale: 0,
     };
     let mut motion = idle();
     if n > 0 {
@@ -162,11 +191,14 @@ pub fn serve_rig_bus(
             reply.load[i] = sub.load[k];
         }
         motion = m;
+        reply.stale = sub.stale;
     }
     for i in (0..count).filter(|&i| req.ids[i] == GRIPPER_SERVO_ID) {
         let goal = req.goal_position[i];
         match req.write {
             0 => {}
+            // Conditional writes are S1's finger steps; the Cyton gripper only opens and closes.
+            _ if req.if_state != 0 => reply.error[i] = ERR_INSTRUCTION,
             1 if goal <= MAX_GOAL => {
                 let m = rig.gripper_written(goal);
                 log_gripper(req, &m.event);
@@ -190,6 +222,7 @@ pub fn serve_rig_bus(
         reply.load[i] = load;
     }
     reply.sim_time_ns = world.sim_time_ns();
+    reply.state_id = world.state_id();
     (reply, motion)
 }
 

@@ -1,6 +1,12 @@
 //! The emulator mode's configuration (`"servo_bus"`): the protocol and control-table layout the
 //! emulated servos speak, where the simulator writes the pseudo-terminal paths, and the faults
 //! it injects from the start.
+//!
+//! The S0 Cyton has one bus (SPEC §5: ids 0–7): its joints 0–6 with `cyton_arm`, its gripper
+//! 7 with `cyton_gripper`. Two drivers drive it and a pseudo-terminal has one opener, so the
+//! bus has one port per driver, as a lab would wire two USB2Dynamixel adapters onto the one
+//! chain: the gripper driver's (`cyton_pty_link`) and the arm driver's (`cyton_arm.pty_link`).
+//! Every port reaches every servo of the bus.
 
 use std::path::PathBuf;
 
@@ -8,8 +14,10 @@ use serde::{Deserialize, Serialize};
 use temper_protocol::cyton;
 use temper_servo_bus::{Addresses, FaultKind, Injection, Protocol};
 
+use crate::cyton_arm::{CytonArmBus, joint_ids};
+
 /// The simulator as a wire-level Dynamixel bus: S1's finger servos on one pseudo-terminal,
-/// and (with `cyton_gripper`) the S0 Cyton gripper's servo 7 on a second one.
+/// and the S0 Cyton's bus (with `cyton_gripper`, `cyton_arm` or both) on its own.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ServoBusConfig {
@@ -25,11 +33,14 @@ pub struct ServoBusConfig {
     /// A file the simulator writes the fingers' `/dev/pts/N` path into (one line) once the
     /// bus serves, and removes at exit.
     pub pty_link: Option<PathBuf>,
-    /// Also present the Cyton gripper's servo (`cyton::GRIPPER_SERVO_ID`) on its own
-    /// pseudo-terminal (a host port has one opener, and the arm's joints are not emulated).
+    /// Also present the Cyton gripper's servo (`cyton::GRIPPER_SERVO_ID`) on the Cyton bus,
+    /// its own pseudo-terminal apart from the fingers' (a host port has one opener).
     pub cyton_gripper: bool,
-    /// As `pty_link`, for the Cyton gripper's bus.
+    /// As `pty_link`, for the gripper driver's port onto the Cyton bus.
     pub cyton_pty_link: Option<PathBuf>,
+    /// Also present the Cyton's joint servos 0–6 on the Cyton bus, with a port of their own
+    /// for the arm driver.
+    pub cyton_arm: Option<CytonArmBus>,
     /// Faults in force from the start.
     pub faults: Vec<FaultConfig>,
 }
@@ -43,6 +54,7 @@ impl Default for ServoBusConfig {
             pty_link: None,
             cyton_gripper: false,
             cyton_pty_link: None,
+            cyton_arm: None,
             faults: Vec::new(),
         }
     }
@@ -66,7 +78,8 @@ pub enum FaultName {
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq)]
 #[serde(deny_unknown_fields)]
 pub struct FaultConfig {
-    /// The servo; absent: every emulated servo.
+    /// The servo, on every bus that has it (ids 1 and 2 are S1's fingers and the Cyton's
+    /// shoulder_pitch and elbow_roll); absent: every emulated servo.
     #[serde(default)]
     pub id: Option<u8>,
     /// What goes wrong.
@@ -117,10 +130,17 @@ impl ServoBusConfig {
         })
     }
 
-    /// The ids on each bus: the fingers', and the Cyton gripper's when presented.
+    /// The ids on each bus: the fingers', and the Cyton's (its joints, then its gripper) when
+    /// either is presented.
     pub fn buses(&self, finger_ids: [u8; 2]) -> (Vec<u8>, Option<Vec<u8>>) {
-        let cyton = self.cyton_gripper.then(|| vec![cyton::GRIPPER_SERVO_ID]);
-        (finger_ids.to_vec(), cyton)
+        let mut cyton: Vec<u8> = match self.cyton_arm {
+            Some(_) => joint_ids().collect(),
+            None => Vec::new(),
+        };
+        if self.cyton_gripper {
+            cyton.push(cyton::GRIPPER_SERVO_ID);
+        }
+        (finger_ids.to_vec(), (!cyton.is_empty()).then_some(cyton))
     }
 
     /// Why this section cannot run with fingers `finger_ids`, if it cannot.
@@ -134,6 +154,9 @@ impl ServoBusConfig {
         }
         if self.cyton_pty_link.is_some() && !self.cyton_gripper {
             return Some("`servo_bus.cyton_pty_link` is set but `cyton_gripper` is false".into());
+        }
+        if let Some(p) = self.cyton_arm.as_ref().and_then(CytonArmBus::problem) {
+            return Some(format!("`servo_bus.cyton_arm`: {p}"));
         }
         let (fingers, cyton) = self.buses(finger_ids);
         let known: Vec<u8> = fingers
@@ -174,6 +197,33 @@ mod tests {
         let v2 = parse(r#"{"protocol":2,"cyton_gripper":true}"#).unwrap_or_default();
         assert_eq!(v2.addresses().goal_position, 116);
         assert_eq!(v2.buses([1, 2]).1, Some(vec![7]));
+    }
+
+    #[test]
+    fn the_cyton_arm_joins_the_gripper_on_one_bus() {
+        let c = parse(r#"{"cyton_gripper":true,"cyton_arm":{"pty_link":"/tmp/x/arm.pty"}}"#)
+            .unwrap_or_default();
+        assert_eq!(c.buses([1, 2]).1, Some(vec![0, 1, 2, 3, 4, 5, 6, 7]));
+        let arm = c.cyton_arm.clone().unwrap_or_default();
+        assert_eq!(arm.pty_link, Some(PathBuf::from("/tmp/x/arm.pty")));
+        assert_eq!((arm.zero_count, arm.count(0.0)), (2048, Some(2048)));
+        assert_eq!(c.problem([1, 2]), None);
+        let alone = parse(r#"{"cyton_arm":{}}"#).unwrap_or_default();
+        assert_eq!(alone.buses([1, 2]).1, Some(vec![0, 1, 2, 3, 4, 5, 6]));
+        let bad = |json: &str| parse(json).ok().and_then(|c| c.problem([1, 2]));
+        let p = bad(r#"{"cyton_arm":{"counts_per_rad":1000}}"#).unwrap_or_default();
+        assert!(
+            p.contains("cyton_arm") && p.contains("shoulder_roll"),
+            "{p}"
+        );
+        let p = bad(r#"{"cyton_arm":{"joint_speed_rad_s":0}}"#).unwrap_or_default();
+        assert!(p.contains("joint_speed_rad_s"), "{p}");
+        assert_eq!(
+            bad(r#"{"cyton_arm":{},"faults":[{"id":4,"kind":"stuck"}]}"#),
+            None
+        );
+        assert!(bad(r#"{"faults":[{"id":4,"kind":"stuck"}]}"#).is_some());
+        assert!(parse(r#"{"cyton_arm":{"ids":[0]}}"#).is_err());
     }
 
     #[test]

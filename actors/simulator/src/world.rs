@@ -45,6 +45,9 @@ pub struct World {
     asynchrony: u8,
     extraction: Option<Extraction>,
     sim_time_ns: u64,
+    /// Bumped by every change (each motion, each reset), so a conditional servo write can
+    /// tell whether the state its goals were planned on still holds.
+    state_id: u64,
 }
 
 fn nanos(seconds: f64) -> u64 {
@@ -77,6 +80,7 @@ impl World {
             asynchrony: 0,
             extraction: None,
             sim_time_ns: 0,
+            state_id: 1,
         }
     }
 
@@ -93,6 +97,7 @@ impl World {
         }
         self.asynchrony = 0;
         self.extraction = None;
+        self.state_id += 1;
     }
 
     /// Sets new goals (`None`: keep the servo's goal) and lets the fingers move to them, with
@@ -132,6 +137,7 @@ impl World {
 
     fn advance(&mut self, secs: f64, extraction: Option<Extraction>) -> Motion {
         let ns = nanos(secs);
+        self.state_id += 1;
         self.sim_time_ns = self.sim_time_ns.saturating_add(ns);
         Motion {
             duration: Duration::from_nanos(ns),
@@ -281,6 +287,11 @@ impl World {
     /// Simulated time, ns.
     pub fn sim_time_ns(&self) -> u64 {
         self.sim_time_ns
+    }
+
+    /// The state's id: it changes with every motion and reset, never repeats and is never 0.
+    pub fn state_id(&self) -> u64 {
+        self.state_id
     }
 }
 

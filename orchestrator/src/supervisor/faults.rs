@@ -26,12 +26,25 @@ impl Supervisor<'_> {
                     let wait = Duration::from_secs_f64(self.exp.timeouts.connect_s);
                     b.gripper_config(&config, &b.wait_for_port(wait)?)?
                 }
+                (Some(b), ActorKind::ArmDriver) => b.arm_config(
+                    &config,
+                    Duration::from_secs_f64(self.exp.timeouts.connect_s),
+                )?,
                 _ => config,
             };
-            let p = self
-                .procs
-                .spawn(kind, instance, &config, Purpose::Rig(rig.id.clone()))?;
+            // The learner sets its own spin (`spin_us`); of the rig, only the drivers spin.
+            let spin = match kind {
+                ActorKind::GripperDriver | ActorKind::ArmDriver => rig.driver_spin_us,
+                _ => 0,
+            };
+            let p =
+                self.procs
+                    .spawn(kind, instance, &config, spin, Purpose::Rig(rig.id.clone()))?;
             ids.push(p.id);
+        }
+        // A real rig's scene is presented by the operator or a fixture, not a simulator.
+        if let Some(p) = crate::deployment::presenter(self.stage, rig, instance)? {
+            self.presenters.insert(rig.id.clone(), p);
         }
         Ok(ids)
     }
@@ -46,7 +59,7 @@ impl Supervisor<'_> {
                 ExperimentKind::Coin => RigProblem::Coin,
             },
             connect_timeout_s: self.exp.timeouts.connect_s,
-            reply_timeout_s: self.exp.timeouts.reply_s,
+            reply_timeout_s: crate::deployment::self_test_reply_s(self.exp),
             pair_source: if live {
                 LearnerPairSource::Live
             } else {
@@ -58,6 +71,7 @@ impl Supervisor<'_> {
             ActorKind::Learner,
             &instance,
             &serde_json::to_string(&config)?,
+            0,
             Purpose::SelfTest(rig.to_string()),
         )?;
         self.tests.insert(

@@ -56,6 +56,8 @@ struct Supervisor<'a> {
     pool: RigPool,
     leases: Leases,
     tests: BTreeMap<String, SelfTestRun>,
+    /// Real rigs' scene presenters, by rig (see `crate::presenter`).
+    presenters: BTreeMap<String, crate::presenter::Presenter>,
     finished: usize,
     progress: Progress,
 }
@@ -93,12 +95,13 @@ pub(crate) async fn supervise(
         pool: RigPool::default(),
         leases: Leases::new(deadline),
         tests: BTreeMap::new(),
+        presenters: BTreeMap::new(),
         finished: 0,
         progress: Progress::new(stage.runs.len()),
     };
     for rig in &exp.rigs {
         let ids = s.spawn_rig(rig, &rig.id)?;
-        s.pool.add(&rig.id, rig.kind, None, ids);
+        s.pool.add(&rig.id, rig.kind, rig.own_object(), ids);
         s.start_self_test(&rig.id)?;
     }
     for &run in &stage.runs {

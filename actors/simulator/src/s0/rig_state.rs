@@ -6,8 +6,9 @@
 //!   kinematics of [`RigConfig::home_joints`]), the gripper open, nothing held; the grasp RNG is
 //!   seeded from `seed::derive(trial_seed, Stream::Episode, 1)`, so a trial's physics depends
 //!   only on its seed and its commands, on any rig.
-//! - **Tool.** Each motion puts the tool at its pose; a Reach's motions also set the approach ω
-//!   the next close resolves with. A held object keeps its pose relative to the tool.
+//! - **Tool.** Each motion puts the tool at its pose and the arm's joints at theirs (what the
+//!   emulated joint servos report); a Reach's motions also set the approach ω the next close
+//!   resolves with. A held object keeps its pose relative to the tool.
 //! - **Gripper** (servo `cyton::GRIPPER_SERVO_ID`). A goal below the midpoint of the open and
 //!   closed counts closes the fingers: [`simulate_grasp`] with the object where it is, the tool
 //!   where it is and the last Reach's approach (top-down when none came since the reset; the
@@ -18,7 +19,7 @@
 use nalgebra::Isometry3;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use temper_protocol::cyton;
+use temper_protocol::cyton::{self, Joints};
 use temper_protocol::s0_world::{GRIPPER, ObjectKind, PRESENT_AT};
 use temper_protocol::seed::{self, Stream};
 
@@ -98,6 +99,7 @@ pub struct RigState {
     home: Isometry3<f64>,
     object: Option<SceneObject>,
     tool: Isometry3<f64>,
+    joints: Joints,
     approach: Approach,
     closed: bool,
     held: Option<Held>,
@@ -121,6 +123,7 @@ impl RigState {
             home,
             object: None,
             tool: home,
+            joints: cfg.home_joints,
             approach: Approach::TopDown,
             closed: false,
             held: None,
@@ -136,17 +139,19 @@ impl RigState {
             pose: presented(&self.present, trial_seed),
         });
         self.tool = self.home;
+        self.joints = self.cfg.home_joints;
         self.approach = Approach::TopDown;
         self.closed = false;
         self.held = None;
         self.rng = trial_rng(trial_seed);
     }
 
-    /// The tool moved to `tool` (tool frame → world); `reach` is the approach the tool came in
-    /// with when the motion belongs to a Reach, `None` for the other steps. A held object
-    /// moves with the tool.
-    pub fn tool_moved(&mut self, tool: Isometry3<f64>, reach: Option<Approach>) {
+    /// The tool moved to `tool` (tool frame → world), the arm's joints to `joints` (rad);
+    /// `reach` is the approach the tool came in with when the motion belongs to a Reach, `None`
+    /// for the other steps. A held object moves with the tool.
+    pub fn tool_moved(&mut self, tool: Isometry3<f64>, joints: &Joints, reach: Option<Approach>) {
         self.tool = tool;
+        self.joints = *joints;
         if let Some(a) = reach {
             self.approach = a;
         }
@@ -251,6 +256,11 @@ impl RigState {
     /// The tool pose (tool frame → world).
     pub fn tool(&self) -> Isometry3<f64> {
         self.tool
+    }
+
+    /// The arm's joints, rad: home after a reset, then the last motion's.
+    pub fn joints(&self) -> Joints {
+        self.joints
     }
 
     /// The tool's home pose.

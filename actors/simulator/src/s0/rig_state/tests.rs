@@ -22,13 +22,13 @@ fn across(rig: &RigState, height: f64, half: f64) -> Grasp {
 /// Step 3 as the arm driver executes a Reach: pre-grasp above, then the grasp pose.
 fn reach(rig: &mut RigState, g: &Grasp) {
     let pre = Translation3::new(0.0, 0.0, 0.08) * g.tool;
-    rig.tool_moved(pre, Some(g.approach));
-    rig.tool_moved(g.tool, Some(g.approach));
+    rig.tool_moved(pre, &cyton::READY, Some(g.approach));
+    rig.tool_moved(g.tool, &cyton::READY, Some(g.approach));
 }
 
 fn lift(rig: &mut RigState, g: &Grasp) -> Isometry3<f64> {
     let up = Translation3::new(0.0, 0.0, 0.10) * g.tool;
-    rig.tool_moved(up, None);
+    rig.tool_moved(up, &cyton::READY, None);
     up
 }
 
@@ -166,6 +166,7 @@ fn the_same_trial_seed_gives_identical_outcomes() {
         r.reset(seed ^ 0xff, Some(ObjectKind::Cube));
         r.tool_moved(
             Translation3::new(0.0, 0.0, -0.2) * r.home(),
+            &cyton::READY,
             Some(Approach::Side),
         );
         r.gripper_written(closed_count());
@@ -205,7 +206,7 @@ fn a_closing_line_through_the_object_beyond_the_open_pads_misses() {
     let g = across(&r, 0.025, 0.025);
     // 10 cm along the closing line: the line still crosses the cube, the pads do not reach it.
     let beside = g.tool * Translation3::new(0.10, 0.0, 0.0);
-    r.tool_moved(beside, Some(Approach::TopDown));
+    r.tool_moved(beside, &cyton::READY, Some(Approach::TopDown));
     assert_eq!(close(&mut r).reason, GraspReason::Miss);
     assert_eq!(r.world().expect("the cube").1, before);
 }

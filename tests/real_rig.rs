@@ -1,0 +1,271 @@
+//! A real rig's scene presenter (issue 6): with no simulator on the rig, the orchestrator serves
+//! its scene resets. `fixed` answers at once; `operator` answers only once the operator has
+//! confirmed (the confirmation file), and every reset is recorded in `present.jsonl`. Driven
+//! here over iceoryx2 as a learner would, in one process.
+
+mod common;
+
+use std::time::Duration;
+
+use common::*;
+use temper_orchestrator::presenter::{Presenter, PresenterSpec, RECORD_FILE, confirmation_file};
+use temper_orchestrator::real_rig::Present;
+use temper_protocol::Header;
+use temper_protocol::control::ActorKind;
+use temper_protocol::s0_scene::{ObjectReset, ObjectResetTopic};
+use temper_protocol::s0_world::ObjectKind;
+use temper_protocol::scene::{SceneReadyTopic, SceneReset, SceneResetTopic};
+use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
+use temper_runtime::shutdown::Shutdown;
+use temper_runtime::{Actor, ActorArgs, RuntimeError};
+
+const WAIT: Duration = Duration::from_secs(20);
+
+/// A learner's side of the rig's scene services.
+struct Client {
+    actor: Actor,
+    scene: Sender<SceneResetTopic>,
+    object: Sender<ObjectResetTopic>,
+    ready: Receiver<SceneReadyTopic>,
+}
+
+impl Client {
+    fn connect(domain: &str, rig: &str) -> Self {
+        let args = ActorArgs::new(domain, rig);
+        let actor = Actor::with_shutdown(ActorKind::Learner, &args, Shutdown::never()).unwrap();
+        let scene = Sender::open(&actor, Role::Connect(WAIT)).unwrap();
+        let object = Sender::open(&actor, Role::Connect(WAIT)).unwrap();
+        let ready = Receiver::open(&actor, Role::Connect(WAIT)).unwrap();
+        Self {
+            actor,
+            scene,
+            object,
+            ready,
+        }
+    }
+
+    fn reset(&self, seq: u64) {
+        let msg = SceneReset {
+            header: Header::new(seq, 7),
+            episode_seed: 7,
+        };
+        self.scene.request(msg).unwrap();
+    }
+
+    fn wait(&self, seq: u64, limit: Duration) -> Result<u64, RuntimeError> {
+        self.ready
+            .recv_reply(&self.actor, seq, limit, SpinBudget(Duration::ZERO))
+            .map(|r| r.header.seq)
+    }
+}
+
+fn records(out: &std::path::Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(out.join(RECORD_FILE))
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn a_fixed_rig_is_ready_at_once_and_an_operator_rig_waits_for_the_operator() {
+    let out = scratch("real-rig-present");
+    let domain = format!("temper_{}_present_", std::process::id());
+    let spec = |rig: &str, present| PresenterSpec {
+        domain: domain.clone(),
+        rig: rig.into(),
+        instance: rig.into(),
+        present,
+        object: None,
+        out: out.clone(),
+    };
+
+    let fixed = Presenter::start(spec("fixed0", Present::Fixed)).unwrap();
+    let c = Client::connect(&domain, "fixed0");
+    c.reset(1);
+    assert_eq!(c.wait(1, WAIT).unwrap(), 1);
+    let msg = ObjectReset {
+        header: Header::new(2, 9),
+        trial_seed: 9,
+        object: ObjectKind::Pin.to_wire(),
+    };
+    c.object.request(msg).unwrap();
+    assert_eq!(c.wait(2, WAIT).unwrap(), 2);
+    let r = records(&out);
+    assert_eq!(r.len(), 2, "{r:?}");
+    assert_eq!(
+        (&r[0]["scene"], &r[0]["present"]),
+        (&"coin".into(), &"fixed".into())
+    );
+    assert_eq!(r[1]["scene"], "pin");
+    drop(c);
+    drop(fixed);
+
+    let operator = Presenter::start(spec("hand0", Present::Operator)).unwrap();
+    let c = Client::connect(&domain, "hand0");
+    let confirm = confirmation_file(&out, "hand0");
+    // Touched before the request: it does not confirm the reset to come.
+    std::fs::write(&confirm, "").unwrap();
+    c.reset(3);
+    assert!(
+        matches!(
+            c.wait(3, Duration::from_millis(300)),
+            Err(RuntimeError::NoReply { .. })
+        ),
+        "no reply before the operator confirms"
+    );
+    // The presenter took the request once it has removed the stale file.
+    let start = std::time::Instant::now();
+    while confirm.exists() {
+        assert!(
+            start.elapsed() < WAIT,
+            "the presenter never took the request"
+        );
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::fs::write(&confirm, "").unwrap();
+    assert_eq!(c.wait(3, WAIT).unwrap(), 3);
+    assert!(!confirm.exists(), "the confirmation is used up");
+    let r = records(&out);
+    assert_eq!(r.len(), 3, "{r:?}");
+    assert_eq!(
+        (&r[2]["rig"], &r[2]["present"]),
+        (&"hand0".into(), &"operator".into())
+    );
+
+    // Stopped while it waits for the operator: it ends, it does not hang.
+    c.reset(4);
+    drop(c);
+    drop(operator);
+    assert_eq!(
+        records(&out).len(),
+        3,
+        "an unconfirmed reset is not recorded"
+    );
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    remove_global_mgmt(&domain);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+/// Waits for a link file the simulator writes once its bus serves; returns the pty path.
+fn pty(link: &std::path::Path) -> String {
+    let start = std::time::Instant::now();
+    loop {
+        if let Ok(text) = std::fs::read_to_string(link)
+            && text.ends_with('\n')
+        {
+            return text.trim().to_string();
+        }
+        assert!(start.elapsed() < WAIT, "no pty link at {}", link.display());
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// `temper run` on a real S0 rig, whose robot is the simulator's emulated Cyton bus (the arm
+/// driver's and the gripper driver's own ports onto it) and whose depth camera replays a
+/// recorded frame of the pin: the orchestrator starts no simulator, the drivers run their
+/// Dynamixel backends, the presenter answers each reset, and the run reaches its decision.
+/// The replayed pin never leaves the table, so every trial fails and M4 (Γ = 100) decides
+/// "not graspable" at trial 4 (SPEC §3 golden values).
+#[test]
+fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
+    let dir = scratch("real-rig-s0");
+    let (arm_link, gripper_link) = (dir.join("arm.pty"), dir.join("gripper.pty"));
+    let sim = serde_json::json!({ "servo_bus": {
+        "cyton_gripper": true,
+        "cyton_pty_link": gripper_link,
+        "cyton_arm": { "pty_link": arm_link },
+    }})
+    .to_string();
+    let robot = HandRig::start(
+        "realcyton",
+        &[
+            ("simulator", &sim),
+            ("camera", r#"{"depth":{"width":320,"height":240}}"#),
+        ],
+    );
+    let recordings = dir.join("recordings");
+    std::fs::create_dir_all(&recordings).unwrap();
+    let mut cmd = temper();
+    cmd.args([
+        "capture",
+        "--domain",
+        &robot.domain,
+        "--present",
+        "pin",
+        "--pcd",
+    ])
+    .arg(recordings.join("pin.pcd"));
+    let (status, out, err) = run(cmd, Duration::from_secs(60));
+    assert!(status.success(), "{out}\n{err}");
+    let (arm, gripper) = (pty(&arm_link), pty(&gripper_link));
+
+    let exp = dir.join("lab.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            r#"
+name = "lab-s0"
+kind = "graspability"
+seed = 3
+[graspability]
+objects = ["pin"]
+seeds = 1
+resolution = [320, 240]
+[[graspability.methods]]
+method = "M4"
+gamma = [100.0]
+[[rigs]]
+id = "cyton0"
+kind = "real"
+object = "pin"
+present = "fixed"
+[rigs.arm.bus]
+port = "{arm}"
+baud = 1000000
+[rigs.gripper.bus]
+port = "{gripper}"
+baud = 1000000
+[rigs.camera.pcd]
+dir = {recordings:?}
+fps = 0.0
+width = 320
+height = 240
+"#
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(&out_dir);
+    let (status, out, err) = run(cmd, Duration::from_secs(300));
+    assert!(status.success(), "{out}\n{err}");
+    let events = journal(&out_dir);
+    let trials: Vec<_> = events.iter().filter(|e| e["event"] == "trial").collect();
+    assert_eq!(trials.len(), 4, "{events:?}");
+    assert!(trials.iter().all(|t| t["rig"] == "cyton0"));
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "self-test" && e["passed"] == true),
+        "{events:?}"
+    );
+    let presented = records(&out_dir);
+    // The self-test's reset and each trial's, all of the rig's own object.
+    assert_eq!(presented.len(), 5, "{presented:?}");
+    assert!(
+        presented
+            .iter()
+            .all(|p| p["present"] == "fixed" && p["scene"] == "pin" && p["rig"] == "cyton0"),
+        "{presented:?}"
+    );
+    let summary = std::fs::read_to_string(out_dir.join("summary.csv")).unwrap();
+    let row = summary.lines().find(|l| l.starts_with("pin,M4")).unwrap();
+    // One run, decided in 4 trials, not graspable.
+    assert!(
+        row.starts_with("pin,M4 Γ=100,1,1,4,4,4,4,0,1,0,"),
+        "{summary}"
+    );
+    robot.stop();
+    std::fs::remove_dir_all(&dir).unwrap();
+}
