@@ -46,7 +46,8 @@ pub struct World {
     extraction: Option<Extraction>,
     sim_time_ns: u64,
     /// Bumped by every change (each motion, each reset), so a conditional servo write can
-    /// tell whether the state its goals were planned on still holds.
+    /// tell whether the state its goals were planned on still holds. Starts at a
+    /// process-unique value ([`first_state_id`]).
     state_id: u64,
 }
 
@@ -80,7 +81,7 @@ impl World {
             asynchrony: 0,
             extraction: None,
             sim_time_ns: 0,
-            state_id: 1,
+            state_id: first_state_id(),
         }
     }
 
@@ -293,6 +294,16 @@ impl World {
     pub fn state_id(&self) -> u64 {
         self.state_id
     }
+}
+
+/// Where a simulator's state ids start: the wall clock's ns, so a restarted simulator never
+/// reissues an id a driver still remembers from its predecessor (it would take a billion
+/// motions a second to catch up). Never 0.
+fn first_state_id() -> u64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(1, |d| d.as_nanos() as u64)
+        .max(1)
 }
 
 #[cfg(test)]
