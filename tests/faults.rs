@@ -91,9 +91,22 @@ fn results_are_the_same_on_one_rig_four_rigs_and_under_kill_9_of_random_actors()
         );
         std::thread::sleep(Duration::from_millis(20));
     }
+    // Trials journaled so far: each kill waits for a new one, so it lands while trials flow
+    // (on a loaded machine a rig's self-test after a restart can outlast several sleeps, and
+    // a kill then would abort nothing).
+    let trials = || {
+        std::fs::read_to_string(out.join("journal.jsonl"))
+            .map_or(0, |j| j.matches("\"event\":\"trial\"").count())
+    };
+    let mut seen = 0;
     let start = Instant::now();
     while killed.len() < 8 && start.elapsed() < Duration::from_secs(120) {
         std::thread::sleep(Duration::from_millis(rng.random_range(150..400)));
+        let now = trials();
+        if now == seen {
+            continue;
+        }
+        seen = now;
         let kind = KINDS[rng.random_range(0..KINDS.len())];
         let victim = processes_with_arg(&domain)
             .into_iter()
