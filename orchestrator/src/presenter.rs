@@ -66,7 +66,7 @@ pub struct PresenterSpec {
     /// Who presents.
     pub present: Present,
     /// The rig's own object (`coin`, or its S0 object): what is put back, whatever a request
-    /// names (a self-test asks for an object of its own choosing).
+    /// names (the self-test asks for this one too).
     pub object: Option<String>,
     /// The output folder (`present/`, `present.jsonl`).
     pub out: PathBuf,

@@ -40,6 +40,9 @@ pub struct SelfTestConfig {
     pub reply_timeout_s: f64,
     /// Where an S0 rig's grasp planning takes its pairs from (the experiment's source).
     pub pair_source: PairSourceSetting,
+    /// The object an S0 rig's checks plan and reach for: a real rig's own (the one on its
+    /// table), else the cube.
+    pub object: ObjectKind,
 }
 
 impl Default for SelfTestConfig {
@@ -49,6 +52,7 @@ impl Default for SelfTestConfig {
             connect_timeout_s: 20.0,
             reply_timeout_s: 10.0,
             pair_source: PairSourceSetting::Fixture,
+            object: ObjectKind::Cube,
         }
     }
 }
@@ -243,7 +247,7 @@ pub(crate) fn run(args: &ActorArgs, config: SelfTestConfig) -> anyhow::Result<()
     };
     let actor = Actor::start(ActorKind::Learner, args)?;
     let result = match config.rig {
-        RigProblem::Graspability => s0_rig(&actor, timing, config.pair_source),
+        RigProblem::Graspability => s0_rig(&actor, timing, config.pair_source, config.object),
         RigProblem::Coin => ProcessRig::connect(&actor, timing)
             .map_err(|e| format!("cannot connect to the rig: {e}"))
             .and_then(|mut rig| coin_checks(&mut rig)),
@@ -279,9 +283,13 @@ pub(crate) fn run(args: &ActorArgs, config: SelfTestConfig) -> anyhow::Result<()
         .map_err(|why| anyhow::anyhow!("self-test failed: {why}"))
 }
 
-/// The S0 checks over the rig's processes, on the cube and its first planned pair.
-fn s0_rig(actor: &Actor, timing: Timing, source: PairSourceSetting) -> Result<String, String> {
-    let object = ObjectKind::Cube;
+/// The S0 checks over the rig's processes, on `object` and its first planned pair.
+fn s0_rig(
+    actor: &Actor,
+    timing: Timing,
+    source: PairSourceSetting,
+    object: ObjectKind,
+) -> Result<String, String> {
     let mut rig = ProcessTrialRig::connect(actor, timing, object, 0.04)
         .map_err(|e| format!("cannot connect to the rig: {e}"))?;
     rig.load_pairs(source, SELF_TEST_TRACE)
@@ -289,7 +297,7 @@ fn s0_rig(actor: &Actor, timing: Timing, source: PairSourceSetting) -> Result<St
     let pair = *rig
         .pairs()
         .first()
-        .ok_or("grasp planning gave no pairs for the cube")?;
+        .ok_or_else(|| format!("grasp planning gave no pairs for the {}", object.name()))?;
     s0_checks(&mut rig, object, pair)
 }
 

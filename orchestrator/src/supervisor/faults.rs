@@ -65,6 +65,14 @@ impl Supervisor<'_> {
             } else {
                 LearnerPairSource::Fixture
             },
+            // A real rig is checked on the object on its table; a sim rig on the cube.
+            object: self
+                .exp
+                .rigs
+                .iter()
+                .find(|r| r.id == rig)
+                .and_then(|r| r.object)
+                .unwrap_or(temper_protocol::s0_world::ObjectKind::Cube),
         });
         let instance = self.pool.instance(rig);
         let p = self.procs.spawn(
