@@ -241,6 +241,11 @@ pub struct RigSpec {
     /// busy core while commands come. 0 (the default) blocks at once.
     #[serde(default)]
     pub driver_spin_us: u64,
+    /// The CPUs the rig's processes run on: its actors, its self-tests and the learners that
+    /// drive it (their affinity mask). Empty (the default): wherever the scheduler puts them.
+    /// A blocking control loop is fastest with its chain on one core (see Benchmarks).
+    #[serde(default)]
+    pub cpus: Vec<usize>,
     /// A real rig's gripper and its Dynamixel bus.
     #[serde(default)]
     pub gripper: Option<crate::real_rig::RealGripper>,

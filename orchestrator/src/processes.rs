@@ -23,6 +23,56 @@ pub enum Purpose {
     SelfTest(String),
 }
 
+/// How a process runs: its spin budget and the CPUs it may use.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Placement {
+    /// `temper actor --spin-us`: how long it spins on an input before it blocks.
+    pub spin_us: u64,
+    /// The CPUs it may run on (its affinity mask); empty: any.
+    pub cpus: Vec<usize>,
+}
+
+impl Placement {
+    /// On `cpus`, with no spin.
+    pub fn on(cpus: &[usize]) -> Self {
+        Self {
+            spin_us: 0,
+            cpus: cpus.to_vec(),
+        }
+    }
+}
+
+/// The affinity set of `cpus`, or why there is none: each must be one this process may run on.
+fn cpu_set(cpus: &[usize]) -> anyhow::Result<libc::cpu_set_t> {
+    let allowed = allowed_cpus();
+    // SAFETY: an all-zero cpu_set_t is the empty set.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    for &cpu in cpus {
+        anyhow::ensure!(
+            allowed.contains(&cpu) && cpu < libc::CPU_SETSIZE as usize,
+            "cpu {cpu} in `cpus` is not one this machine lets temper run on ({allowed:?})"
+        );
+        // SAFETY: `cpu` is below CPU_SETSIZE (checked above).
+        unsafe { libc::CPU_SET(cpu, &mut set) };
+    }
+    Ok(set)
+}
+
+/// The CPUs this process may run on (its affinity mask), in order.
+pub fn allowed_cpus() -> Vec<usize> {
+    // SAFETY: `set` is a plain bit set that sched_getaffinity fills; its size is passed.
+    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
+    // SAFETY: pid 0 is this thread; `set` is valid for its size.
+    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
+    {
+        return Vec::new();
+    }
+    (0..libc::CPU_SETSIZE as usize)
+        // SAFETY: `cpu` is below CPU_SETSIZE, the set's capacity.
+        .filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) })
+        .collect()
+}
+
 /// A started process.
 #[derive(Debug, Clone)]
 pub struct Proc {
@@ -80,17 +130,34 @@ impl Processes {
         }
     }
 
-    /// Starts `temper actor <kind> --domain … --rig <rig> --config <json> --spin-us <spin_us>`.
+    /// Starts `temper actor <kind> --domain … --rig <rig> --config <json> --spin-us …`, on
+    /// the placement's CPUs.
     pub fn spawn(
         &mut self,
         kind: ActorKind,
         rig: &str,
         config_json: &str,
-        spin_us: u64,
+        placement: &Placement,
         purpose: Purpose,
     ) -> anyhow::Result<&Proc> {
         let exe = std::env::current_exe()?;
-        let mut child = tokio::process::Command::new(exe)
+        let mut cmd = tokio::process::Command::new(exe);
+        if !placement.cpus.is_empty() {
+            let set = cpu_set(&placement.cpus)?;
+            // SAFETY: between fork and exec the closure only calls sched_setaffinity(2), which
+            // is async-signal-safe, on a set built before the fork.
+            unsafe {
+                cmd.pre_exec(move || {
+                    let size = std::mem::size_of::<libc::cpu_set_t>();
+                    if libc::sched_setaffinity(0, size, &set) != 0 {
+                        return Err(std::io::Error::last_os_error());
+                    }
+                    Ok(())
+                });
+            }
+        }
+        let spin_us = placement.spin_us.to_string();
+        let mut child = cmd
             .args([
                 "actor",
                 kind.name(),
@@ -101,7 +168,7 @@ impl Processes {
                 "--config",
                 config_json,
                 "--spin-us",
-                &spin_us.to_string(),
+                &spin_us,
             ])
             .env(
                 temper_runtime::shutdown::PARENT_PID_ENV,
@@ -249,5 +316,25 @@ pub fn describe_status(status: &ExitStatus) -> String {
         (Some(c), _) => format!("exit code {c}"),
         (None, Some(s)) => format!("killed by signal {s}"),
         _ => "unknown status".into(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_placement_takes_only_cpus_this_process_may_run_on() {
+        let allowed = allowed_cpus();
+        let first = *allowed.first().expect("some cpu");
+        let set = cpu_set(&[first]).unwrap();
+        // SAFETY: `first` is below CPU_SETSIZE (it came from the affinity mask).
+        assert!(unsafe { libc::CPU_ISSET(first, &set) });
+        let missing = (0..libc::CPU_SETSIZE as usize)
+            .find(|c| !allowed.contains(c))
+            .expect("a cpu outside the mask");
+        let err = cpu_set(&[first, missing]).unwrap_err().to_string();
+        assert!(err.contains(&format!("cpu {missing} in `cpus`")), "{err}");
+        assert_eq!(Placement::on(&[first]).cpus, [first]);
     }
 }

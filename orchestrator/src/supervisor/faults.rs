@@ -33,13 +33,20 @@ impl Supervisor<'_> {
                 _ => config,
             };
             // The learner sets its own spin (`spin_us`); of the rig, only the drivers spin.
-            let spin = match kind {
-                ActorKind::GripperDriver | ActorKind::ArmDriver => rig.driver_spin_us,
-                _ => 0,
+            let placement = Placement {
+                spin_us: match kind {
+                    ActorKind::GripperDriver | ActorKind::ArmDriver => rig.driver_spin_us,
+                    _ => 0,
+                },
+                cpus: rig.cpus.clone(),
             };
-            let p =
-                self.procs
-                    .spawn(kind, instance, &config, spin, Purpose::Rig(rig.id.clone()))?;
+            let p = self.procs.spawn(
+                kind,
+                instance,
+                &config,
+                &placement,
+                Purpose::Rig(rig.id.clone()),
+            )?;
             ids.push(p.id);
         }
         // A real rig's scene is presented by the operator or a fixture, not a simulator.
@@ -47,6 +54,18 @@ impl Supervisor<'_> {
             self.presenters.insert(rig.id.clone(), p);
         }
         Ok(ids)
+    }
+
+    /// Where `rig`'s learners and self-tests run: on the rig's CPUs, with no spin of the
+    /// runtime's (a learner spins as its `spin_us` says).
+    pub(super) fn rig_placement(&self, rig: &str) -> Placement {
+        let cpus = self
+            .exp
+            .rigs
+            .iter()
+            .find(|r| r.id == rig)
+            .map(|r| r.cpus.as_slice());
+        Placement::on(cpus.unwrap_or_default())
     }
 
     /// Starts `rig`'s self-test process (the rig is in `SelfTest` until it ends).
@@ -79,7 +98,7 @@ impl Supervisor<'_> {
             ActorKind::Learner,
             &instance,
             &serde_json::to_string(&config)?,
-            0,
+            &self.rig_placement(rig),
             Purpose::SelfTest(rig.to_string()),
         )?;
         self.tests.insert(

@@ -85,7 +85,7 @@ impl Supervisor<'_> {
                 ActorKind::Learner,
                 &self.pool.instance(&g.rig),
                 &config.to_string(),
-                0,
+                &self.rig_placement(&g.rig),
                 Purpose::Learner {
                     run: g.run,
                     rig: g.rig.clone(),

@@ -23,7 +23,7 @@ use crate::experiment::{Experiment, ExperimentKind, Restart, RigSpec, ServoBusKi
 use crate::graspability::PairSourceSetting;
 use crate::journal::{Event, Journal};
 use crate::lease::{Grant, Leases};
-use crate::processes::{Proc, Processes, Purpose, describe_status};
+use crate::processes::{Placement, Proc, Processes, Purpose, describe_status};
 use crate::progress::Progress;
 use crate::rig_pool::{Fault, RigPool, RigState, wait_dead};
 use crate::runs::Planned;
