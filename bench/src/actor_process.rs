@@ -38,17 +38,11 @@ impl ActorProcess {
             cmd.args(["--config", c]);
         }
         if let Some(cpu) = cpu {
+            let set = crate::placement::cpu_set(cpu)?;
             // SAFETY: between fork and exec the closure only calls sched_setaffinity(2), which
             // is async-signal-safe, on a set built before the fork.
-            let set = crate::placement::cpu_set(cpu)?;
             unsafe {
-                cmd.pre_exec(move || {
-                    if libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set) != 0
-                    {
-                        return Err(std::io::Error::last_os_error());
-                    }
-                    Ok(())
-                });
+                cmd.pre_exec(move || temper_runtime::placement::apply(&set));
             }
         }
         let child = cmd.spawn().map_err(BenchError::io(format!(

@@ -5,6 +5,7 @@ use std::process::{ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use temper_protocol::control::ActorKind;
+use temper_runtime::placement;
 use tokio::sync::mpsc::UnboundedSender;
 
 /// What a process is for.
@@ -42,35 +43,18 @@ impl Placement {
     }
 }
 
-/// The affinity set of `cpus`, or why there is none: each must be one this process may run on.
-fn cpu_set(cpus: &[usize]) -> anyhow::Result<libc::cpu_set_t> {
-    let allowed = allowed_cpus();
-    // SAFETY: an all-zero cpu_set_t is the empty set.
-    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-    for &cpu in cpus {
-        anyhow::ensure!(
-            allowed.contains(&cpu) && cpu < libc::CPU_SETSIZE as usize,
+/// The affinity set of a rig's `cpus`: each must be one this machine lets temper run on.
+fn affinity(cpus: &[usize]) -> anyhow::Result<libc::cpu_set_t> {
+    let allowed = placement::allowed_cpus();
+    match cpus.iter().find(|c| !allowed.contains(c)) {
+        Some(cpu) => Err(*cpu),
+        None => placement::cpu_set(cpus),
+    }
+    .map_err(|cpu| {
+        anyhow::anyhow!(
             "cpu {cpu} in `cpus` is not one this machine lets temper run on ({allowed:?})"
-        );
-        // SAFETY: `cpu` is below CPU_SETSIZE (checked above).
-        unsafe { libc::CPU_SET(cpu, &mut set) };
-    }
-    Ok(set)
-}
-
-/// The CPUs this process may run on (its affinity mask), in order.
-pub fn allowed_cpus() -> Vec<usize> {
-    // SAFETY: `set` is a plain bit set that sched_getaffinity fills; its size is passed.
-    let mut set: libc::cpu_set_t = unsafe { std::mem::zeroed() };
-    // SAFETY: pid 0 is this thread; `set` is valid for its size.
-    if unsafe { libc::sched_getaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &mut set) } != 0
-    {
-        return Vec::new();
-    }
-    (0..libc::CPU_SETSIZE as usize)
-        // SAFETY: `cpu` is below CPU_SETSIZE, the set's capacity.
-        .filter(|&cpu| unsafe { libc::CPU_ISSET(cpu, &set) })
-        .collect()
+        )
+    })
 }
 
 /// A started process.
@@ -143,17 +127,11 @@ impl Processes {
         let exe = std::env::current_exe()?;
         let mut cmd = tokio::process::Command::new(exe);
         if !placement.cpus.is_empty() {
-            let set = cpu_set(&placement.cpus)?;
+            let set = affinity(&placement.cpus)?;
             // SAFETY: between fork and exec the closure only calls sched_setaffinity(2), which
             // is async-signal-safe, on a set built before the fork.
             unsafe {
-                cmd.pre_exec(move || {
-                    let size = std::mem::size_of::<libc::cpu_set_t>();
-                    if libc::sched_setaffinity(0, size, &set) != 0 {
-                        return Err(std::io::Error::last_os_error());
-                    }
-                    Ok(())
-                });
+                cmd.pre_exec(move || placement::apply(&set));
             }
         }
         let spin_us = placement.spin_us.to_string();
@@ -324,17 +302,13 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_placement_takes_only_cpus_this_process_may_run_on() {
-        let allowed = allowed_cpus();
-        let first = *allowed.first().expect("some cpu");
-        let set = cpu_set(&[first]).unwrap();
-        // SAFETY: `first` is below CPU_SETSIZE (it came from the affinity mask).
-        assert!(unsafe { libc::CPU_ISSET(first, &set) });
-        let missing = (0..libc::CPU_SETSIZE as usize)
+    fn a_rig_may_take_only_cpus_this_machine_offers() {
+        let allowed = placement::allowed_cpus();
+        assert!(affinity(&allowed).is_ok());
+        let missing = (0..2 * libc::CPU_SETSIZE as usize)
             .find(|c| !allowed.contains(c))
             .expect("a cpu outside the mask");
-        let err = cpu_set(&[first, missing]).unwrap_err().to_string();
+        let err = affinity(&[missing]).unwrap_err().to_string();
         assert!(err.contains(&format!("cpu {missing} in `cpus`")), "{err}");
-        assert_eq!(Placement::on(&[first]).cpus, [first]);
     }
 }

@@ -8,6 +8,7 @@
 //!   [`control_channel`]: control-plane channels over the one codec.
 //! - [`Actor::serve`]: the event loop of a serving actor (a WaitSet over its receivers and a tick);
 //!   [`channel::Receiver::recv_reply`]: the spin-then-block wait of a control loop.
+//! - [`placement`]: which CPUs a process may run on.
 //!
 //! [`Topic`]: temper_protocol::Topic
 
@@ -21,6 +22,7 @@ pub mod domain;
 pub mod error;
 pub mod frame_channel;
 pub mod logging;
+pub mod placement;
 pub mod shutdown;
 pub mod slice_channel;
 
