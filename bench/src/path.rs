@@ -329,27 +329,15 @@ mod tests {
 
     #[test]
     fn the_plan_has_the_floor_in_three_modes_and_every_large_size() {
-        let p = plan(
-            Counts {
-                small: 100_000,
-                large: 10_000,
-                trials: 300,
-                epochs: 1000,
-            },
-            Duration::from_micros(50),
-            false,
-        );
+        let counts = Counts {
+            small: 100_000,
+            large: 10_000,
+            trials: 300,
+            epochs: 1000,
+        };
+        let p = plan(counts, Duration::from_micros(50), false);
         assert!(p.iter().all(|s| s.transport != Transport::TemperS1));
-        let with = plan(
-            Counts {
-                small: 100_000,
-                large: 10_000,
-                trials: 300,
-                epochs: 1000,
-            },
-            Duration::from_micros(50),
-            true,
-        );
+        let with = plan(counts, Duration::from_micros(50), true);
         assert_eq!(
             with.iter().filter(|s| s.group == Group::TemperHop).count(),
             3

@@ -66,18 +66,30 @@ pub fn micros(ns: u64) -> String {
 }
 
 impl Report {
-    /// One line per path after [`CSV_HEADER`], latencies in ns.
-    pub fn csv(&self) -> String {
+    /// The columns every CSV line ends with: date, cpu, cores, kernel, pinned.
+    fn machine_columns(&self) -> String {
         let m = &self.machine;
         let pinned = m
             .pinned
             .map_or("no".to_string(), |(a, b)| format!("{a}+{b}"));
+        format!(
+            "{},{},{},{},{pinned}",
+            quote(&self.date),
+            quote(&m.cpu),
+            m.cores,
+            quote(&m.kernel)
+        )
+    }
+
+    /// One line per path after [`CSV_HEADER`], latencies in ns.
+    pub fn csv(&self) -> String {
+        let machine = self.machine_columns();
         let mut out = format!("{CSV_HEADER}\n");
         for r in &self.rows {
             let s = &r.summary;
             let _ = writeln!(
                 out,
-                "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                "{},{},{},{},{},{},{},{},{},{},{},{},{machine}",
                 quote(r.spec.group.name()),
                 quote(&r.spec.name()),
                 quote(r.spec.transport.name()),
@@ -90,11 +102,6 @@ impl Report {
                 s.p99,
                 s.p999,
                 s.max,
-                quote(&self.date),
-                quote(&m.cpu),
-                m.cores,
-                quote(&m.kernel),
-                pinned
             );
         }
         out
@@ -102,25 +109,17 @@ impl Report {
 
     /// One line per throughput measurement after [`THROUGHPUT_CSV_HEADER`].
     pub fn throughput_csv(&self) -> String {
-        let m = &self.machine;
-        let pinned = m
-            .pinned
-            .map_or("no".to_string(), |(a, b)| format!("{a}+{b}"));
+        let machine = self.machine_columns();
         let mut out = format!("{THROUGHPUT_CSV_HEADER}\n");
         for t in &self.throughput {
             let _ = writeln!(
                 out,
-                "{},{},{},{:.6},{:.1},{},{},{},{},{}",
+                "{},{},{},{:.6},{:.1},{machine}",
                 quote(t.spec.work.name()),
                 quote(&t.spec.through.label()),
                 t.spec.count,
                 t.wall.as_secs_f64(),
                 t.per_second(),
-                quote(&self.date),
-                quote(&m.cpu),
-                m.cores,
-                quote(&m.kernel),
-                pinned
             );
         }
         out

@@ -11,12 +11,12 @@ use temper_protocol::cyton::GRIPPER_SERVO_ID;
 use temper_protocol::gripper::{FingerAction, GripperCommand, GripperOp, GripperStatus};
 use temper_protocol::servo::ServoBusWrite;
 
-use nalgebra::{Point3, Vector3};
-use temper_protocol::s0_scene::{ObjectReset, pose_to_wire};
-use temper_protocol::s0_trial::{S0Step, SimToolCommand};
+use temper_protocol::s0_scene::ObjectReset;
+use temper_protocol::s0_trial::S0Step;
 use temper_protocol::s0_world::ObjectKind;
 
-use crate::s0::{Approach, Grasp, RigState};
+use crate::s0::RigState;
+use crate::s0_link::fixtures::{cube_grasp, tool};
 use crate::{
     Config, EmulatedBuses, SharedRig, World, serve_object_reset, serve_rig_bus, serve_tool,
 };
@@ -200,20 +200,12 @@ fn the_s0_gripper_driver_on_the_emulated_bus_answers_as_on_the_sim_bus() {
     let t = over_msgs.backend_mut();
     for (w, r) in [(&mut t.world, &mut t.s0), (&mut g.world, &mut g.s0)] {
         serve_object_reset(w, r, &reset);
-        let (_, cube) = r.world().unwrap_or_else(|| panic!("the cube"));
-        let c = cube * Point3::new(0.0, 0.0, 0.025);
-        let x = cube.rotation * Vector3::x() * 0.025;
-        let grasp = Grasp::from_pair(&(c - x), &(c + x), Approach::TopDown)
-            .unwrap_or_else(|e| panic!("{e}"));
-        let reach = SimToolCommand {
-            header: Header::new(2, 5),
-            tool_pose: pose_to_wire(&grasp.tool),
-            joints: [0.0; 7],
-            duration_s: 0.5,
-            step: S0Step::Reach as u32,
-            approach: 0,
-        };
-        serve_tool(w, r, &reach);
+        let grasp = cube_grasp(r);
+        serve_tool(
+            w,
+            r,
+            &tool(Header::new(2, 5), &grasp.tool, S0Step::Reach, 0),
+        );
     }
     drop(g);
     let commands = [

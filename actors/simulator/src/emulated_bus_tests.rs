@@ -3,17 +3,17 @@
 
 use std::time::Duration;
 
-use nalgebra::{Point3, Vector3};
 use temper_protocol::cyton::GRIPPER_SERVO_ID;
-use temper_protocol::s0_scene::{ObjectReset, pose_to_wire};
-use temper_protocol::s0_trial::{S0Step, SimToolCommand};
+use temper_protocol::s0_scene::ObjectReset;
+use temper_protocol::s0_trial::S0Step;
 use temper_protocol::s0_world::ObjectKind;
 use temper_protocol::servo::{ServoBusState, ServoBusWrite};
 use temper_servo_bus::{BusClient, BusConfig, BusFault, Op, ServoState};
 
 use super::*;
 use crate::s0::rig_state::{closed_count, open_count};
-use crate::s0::{Approach, Grasp, RigConfig, RigState};
+use crate::s0::{RigConfig, RigState};
+use crate::s0_link::fixtures::{cube_grasp, tool};
 use crate::{Config, World, serve_gripper_bus, serve_object_reset, serve_tool};
 
 fn twin(cfg: &Config) -> (World, RigState) {
@@ -223,19 +223,7 @@ fn the_cyton_gripper_over_the_bus_matches_the_rig_bus_messages() {
         object: ObjectKind::Cube.to_wire(),
     };
     serve_object_reset(&w, &mut r, &reset);
-    let (_, cube) = r.world().unwrap_or_else(|| panic!("the cube"));
-    let c = cube * Point3::new(0.0, 0.0, 0.025);
-    let x = cube.rotation * Vector3::x() * 0.025;
-    let grasp =
-        Grasp::from_pair(&(c - x), &(c + x), Approach::TopDown).unwrap_or_else(|e| panic!("{e}"));
-    let reach = SimToolCommand {
-        header: Header::new(2, 42),
-        tool_pose: pose_to_wire(&grasp.tool),
-        joints: [0.0; 7],
-        duration_s: 0.5,
-        step: S0Step::Reach as u32,
-        approach: 0,
-    };
+    let reach = tool(Header::new(2, 42), &cube_grasp(&r).tool, S0Step::Reach, 0);
     serve_tool(&mut w, &mut r, &reach);
     {
         let mut g = shared.lock().unwrap_or_else(|e| panic!("{e}"));

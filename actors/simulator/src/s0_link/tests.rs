@@ -1,6 +1,6 @@
 //! The S0 links driven with the messages the arm and gripper drivers send.
 
-use nalgebra::{Point3, Translation3, Vector3};
+use nalgebra::Translation3;
 use temper_protocol::Header;
 use temper_protocol::cyton;
 use temper_protocol::s0_world::ObjectKind;
@@ -8,7 +8,7 @@ use temper_protocol::s0_world::ObjectKind;
 use super::*;
 use crate::Config;
 use crate::s0::rig_state::{closed_count, open_count};
-use crate::s0::{Grasp, PresentConfig, RigConfig};
+use crate::s0::{PresentConfig, RigConfig};
 
 fn rig() -> (World, RigState) {
     let rig = RigState::new(&RigConfig::default(), &PresentConfig::default()).expect("shapes");
@@ -23,14 +23,7 @@ fn bus(ids: &[u8], goals: &[u16], write: u8) -> ServoBusWrite {
 }
 
 fn tool(seq: u64, pose: &Isometry3<f64>, step: S0Step, approach: u32) -> SimToolCommand {
-    SimToolCommand {
-        header: Header::new(seq, 42),
-        tool_pose: pose_to_wire(pose),
-        joints: [0.0; 7],
-        duration_s: 0.5,
-        step: step as u32,
-        approach,
-    }
+    super::fixtures::tool(Header::new(seq, 42), pose, step, approach)
 }
 
 fn present(world: &World, rig: &mut RigState, object: u32) -> SceneReady {
@@ -111,10 +104,7 @@ fn the_cyton_gripper_answers_on_servo_7_next_to_the_s1_fingers() {
 fn a_held_cube_rides_with_the_tool_in_the_world_state() {
     let (mut w, mut r) = rig();
     present(&w, &mut r, ObjectKind::Cube.to_wire());
-    let (_, cube) = r.world().expect("the cube");
-    let c = cube * Point3::new(0.0, 0.0, 0.025);
-    let x = cube.rotation * Vector3::x() * 0.025;
-    let g = Grasp::from_pair(&(c - x), &(c + x), Approach::TopDown).expect("a pair");
+    let g = super::fixtures::cube_grasp(&r);
     let (s, m) = serve_tool(&mut w, &mut r, &tool(3, &g.tool, S0Step::Reach, 0));
     assert_eq!((s.header.seq, s.holding), (3, 0));
     assert_eq!(m.duration, Duration::from_millis(500));
