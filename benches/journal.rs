@@ -5,14 +5,14 @@
 //!
 //! Method: every append is timed on its own with `Instant`; percentiles are nearest-rank over all
 //! samples (no trimming), µs. Records/s is records over the wall time of the whole loop,
-//! including the batch fsyncs. Target (issue 4): ≥ 10,000 records/s with fsync batching.
+//! including the batch fsyncs. Target: ≥ 10,000 records/s with fsync batching.
 //! Results go to stdout and `target/bench/journal.md`.
 
 use std::error::Error;
 use std::fmt::Write as _;
 use std::time::{Duration, Instant};
 
-use temper_orchestrator::journal::{Event, Journal, SYNC_EVERY};
+use temper_orchestrator::record::journal::{Event, Journal, SYNC_EVERY};
 use temper_protocol::grasp::Approach;
 use temper_protocol::s0_record::{Decision, TrialRecord};
 

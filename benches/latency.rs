@@ -7,7 +7,7 @@
 //!
 //! The harness is the `temper-bench` crate; this is its thin entry point. Results go to
 //! `target/bench-latency/` (`--out DIR` or `TEMPER_BENCH_OUT` to change): `latency.csv`,
-//! `throughput.csv`, `latency.md` (with issue 5's targets checked) and `latency.svg`, with the
+//! `throughput.csv`, `latency.md` (with the control-loop targets checked) and `latency.svg`, with the
 //! machine they ran on.
 
 use std::process::ExitCode;

@@ -1,4 +1,4 @@
-//! Orchestrator benchmarks (`cargo bench --bench orchestrator`), issue 4:
+//! Orchestrator benchmarks (`cargo bench --bench orchestrator`):
 //!
 //! 1. **Memory at 10,000 finished runs against 100**: one `temper run` of tiny coin runs (one
 //!    episode each) on 4 sim rigs; the orchestrator's resident memory (VmRSS) is read when the
@@ -25,10 +25,12 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use temper_learner::process_rig::{ProcessRig, Timing};
-use temper_learner::{CoinLearner, LearnerConfig};
+use temper_coin::CoinLearner;
+use temper_learner::coin::ProcessRig;
+use temper_learner::{LearnerConfig, Timing};
+use temper_orchestrator::deployment::rig_setup;
 use temper_orchestrator::experiment::Experiment;
-use temper_orchestrator::{rig_setup, runs};
+use temper_orchestrator::record::runs;
 use temper_protocol::control::{ActorKind, Phase};
 use temper_runtime::{Actor, ActorArgs, Domain};
 
@@ -245,7 +247,7 @@ fn in_process(text: &str) -> Res<(f64, u32)> {
             actors.push(
                 Command::new(TEMPER)
                     .args(["actor", kind.name(), "--domain", domain.prefix(), "--rig"])
-                    .arg(&rig.id)
+                    .arg(rig.id())
                     .arg("--config")
                     .arg(config)
                     .env(
@@ -264,7 +266,7 @@ fn in_process(text: &str) -> Res<(f64, u32)> {
         .iter()
         .map(|s| rig_setup::learner_config(s, exp.coin_settings(), &exp.timeouts, wait))
         .collect::<Result<_, _>>()?;
-    let rigs: Vec<String> = exp.rigs.iter().map(|r| r.id.clone()).collect();
+    let rigs: Vec<String> = exp.rigs.iter().map(|r| r.id().to_string()).collect();
     let episodes = std::thread::scope(|scope| {
         let handles: Vec<_> = rigs
             .iter()
@@ -313,7 +315,7 @@ fn learn_on(domain: &str, rig: &str, configs: &[String]) -> Result<u32, String> 
         let Ok(LearnerConfig::Coin(config)) = LearnerConfig::parse(Some(json)) else {
             return Err(format!("not a coin learner configuration: {json}"));
         };
-        let mut learner = CoinLearner::new(config.clone()).map_err(|e| err(&e))?;
+        let mut learner = CoinLearner::new(config.params()).map_err(|e| err(&e))?;
         for (phase, count) in [
             (Phase::Train, config.episodes),
             (Phase::Greedy, config.greedy_episodes),

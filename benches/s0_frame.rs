@@ -1,6 +1,6 @@
-//! S0 per-frame cost at 640×480 on one thread (`cargo bench --bench s0_frame`): rendering the
-//! rig's depth frame per object (SPEC §1 sensor model: noise, quantisation, projector shadows),
-//! perceiving it (SPEC §1 steps 1–5), and planning grasps on the perceived H (SPEC §2:
+//! S0 per-frame cost at 640×480 on one thread (`cargo bench --bench s0_frame`): rendering the rig's
+//! depth frame per object (science §1.9 sensor model: noise, quantisation, projector shadows),
+//! perceiving it (science §1.1–§1.5), and planning grasps on the perceived H (science §2:
 //! Algorithm 1 + the feasibility filter with the Cyton IK).
 //!
 //! Method: every iteration is timed on its own with `Instant`; the distribution is reported as
@@ -21,7 +21,7 @@ use temper_grasp_planning::{
 };
 use temper_perception::{PerceptionConfig, Scene, perceive};
 use temper_protocol::s0_world::{GRIPPER, ObjectKind};
-use temper_simulator::s0::{
+use temper_sim_world::graspability::{
     Bodies, DepthCamera, Frame, RenderConfig, SceneObject, TABLE, presented_pose, render,
     render_into,
 };
@@ -45,9 +45,9 @@ const WARMUP: usize = 10;
 /// Distinct noisy frames per object that perception and planning cycle through.
 const FRAME_POOL: usize = 4;
 
-/// SPEC §1 budget for rendering one frame, µs.
+/// science §1.10 budget for rendering one frame, µs.
 const RENDER_TARGET_US: f64 = 5_000.0;
-/// SPEC §1 budget for perceiving one frame, µs (PCL's organized segmentation takes ≈ 33 ms).
+/// science §1.10 budget for perceiving one frame, µs (PCL's organized segmentation takes ≈ 33 ms).
 const PERCEPTION_TARGET_US: f64 = 10_000.0;
 
 /// One measurement's distribution, µs.
@@ -138,7 +138,7 @@ fn one_object(scene: &Scene, kind: ObjectKind) -> BenchResult<()> {
     }
 }
 
-/// SPEC §2 on the perceived object: Algorithm 1, then the feasibility filter (built for this
+/// science §2 on the perceived object: Algorithm 1, then the feasibility filter (built for this
 /// observation: its hull of H) on every pair. Returns (pairs, feasible pairs).
 fn plan(scene: &Scene, camera: &DepthCamera) -> BenchResult<(usize, usize)> {
     let object = scene.objects.first().ok_or("no object to plan for")?;

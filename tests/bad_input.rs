@@ -183,3 +183,88 @@ fn a_garbage_flood_on_the_camera_port_is_counted_and_the_run_completes() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_duration_out_of_bounds_is_refused_at_load_naming_field_and_bound_and_nothing_starts() {
+    let dir = scratch("bad-seconds");
+    let exp = coin_experiment(&dir, "late", 5, "[1.0]", "");
+    let mut text = std::fs::read_to_string(&exp).unwrap();
+    // Once this passed validation, and the run panicked after its last run (exit 101, no
+    // summary, shared memory left behind).
+    text.push_str("\n[timeouts]\nstop_s = 1e20\n");
+    std::fs::write(&exp, text).unwrap();
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(dir.join("out"));
+    let (status, _out, err) = run(cmd, Duration::from_secs(30));
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("`timeouts.stop_s`"), "{err}");
+    assert!(err.contains("beyond the bound of 1000000 s"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(
+        !dir.join("out").exists(),
+        "nothing may be started or written"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_folder_given_as_the_experiment_file_names_its_cause_once() {
+    let dir = scratch("dir-as-file");
+    let mut cmd = temper();
+    cmd.arg("run").arg(&dir);
+    let (status, _out, err) = run(cmd, Duration::from_secs(30));
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("cannot read experiment file"), "{err}");
+    assert_eq!(err.matches("Is a directory").count(), 1, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn run_help_says_the_default_runs_both_papers() {
+    let mut cmd = temper();
+    cmd.args(["run", "--help"]);
+    let (status, out, _err) = run(cmd, Duration::from_secs(30));
+    assert!(status.success());
+    assert!(out.contains("both papers, S0 then S1"), "{out}");
+    assert!(!out.contains("the S1 paper experiment"), "{out}");
+}
+
+#[test]
+fn a_run_that_fails_after_it_started_writes_its_report_and_leaves_no_shared_memory() {
+    let dir = scratch("fails-after-start");
+    let exp = coin_experiment(&dir, "broken", 3, "[1.0]", "");
+    let out = dir.join("out");
+    std::fs::create_dir_all(&out).unwrap();
+    // The learners' checkpoints cannot be kept: the first lease fails once the rig is up.
+    std::fs::write(out.join("checkpoints"), "not a folder").unwrap();
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(&out)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    let status = orch.wait_for(Duration::from_secs(120));
+    let mut err = String::new();
+    std::io::Read::read_to_string(orch.child.stderr.as_mut().unwrap(), &mut err).unwrap();
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("the experiment failed"), "{err}");
+    // What it has: the report, the (empty) summary, and a journal that says how it ended.
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("# temper report: broken"), "{report}");
+    assert!(out.join("coin_summary.csv").exists());
+    let events = journal(&out);
+    let last = events.last().unwrap();
+    assert_eq!(last["event"], "experiment-ended", "{last}");
+    assert!(
+        last["status"].as_str().unwrap().starts_with("failed: "),
+        "{last}"
+    );
+    // Nothing of the run is left: no process, no shared memory of its domain.
+    assert_eq!(processes_with_arg(&domain), Vec::new());
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    remove_global_mgmt(&domain);
+    std::fs::remove_dir_all(&dir).unwrap();
+}

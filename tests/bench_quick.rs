@@ -1,4 +1,4 @@
-//! `temper bench --quick` as CI's smoke check of the latency benchmark (issue 5): every path of
+//! `temper bench --quick` as CI's smoke check of the latency benchmark: every path of
 //! the default plan, temper's own hops through real `temper actor` processes included, produces
 //! samples, and the run ends with its shared memory removed (the bench checks that itself and
 //! fails otherwise). Pinned when the machine has the two cores `--pin` needs, as the README's

@@ -1,4 +1,4 @@
-//! Sim-to-real parity (issue 6): the same coin experiment and the same short S0 experiment, run
+//! Sim-to-real parity: the same coin experiment and the same short S0 experiment, run
 //! once with the drivers' `sim` backends and once with their Dynamixel backends speaking
 //! Protocol 1.0 over the simulator's emulated servo buses on pseudo-terminals, give
 //! byte-identical summaries (and, for S0, trials). S1: the gripper driver on the fingers' bus.

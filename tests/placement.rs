@@ -1,4 +1,4 @@
-//! A rig's placement from the experiment file (issue 5): `cpus` pins its actors and the
+//! A rig's placement from the experiment file: `cpus` pins its actors and the
 //! learners that drive it to those CPUs, and `driver_spin_us` makes its drivers spin, while a
 //! real experiment runs.
 

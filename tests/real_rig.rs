@@ -1,4 +1,4 @@
-//! A real rig's scene presenter (issue 6): with no simulator on the rig, the orchestrator serves
+//! A real rig's scene presenter: with no simulator on the rig, the orchestrator serves
 //! its scene resets. `fixed` answers at once; `operator` answers only once the operator has
 //! confirmed (the confirmation file), and every reset is recorded in `present.jsonl`. Driven
 //! here over iceoryx2 as a learner would, in one process.
@@ -8,8 +8,10 @@ mod common;
 use std::time::Duration;
 
 use common::*;
-use temper_orchestrator::presenter::{Presenter, PresenterSpec, RECORD_FILE, confirmation_file};
-use temper_orchestrator::real_rig::Present;
+use temper_orchestrator::deployment::presenter::{
+    Presenter, PresenterSpec, RECORD_FILE, confirmation_file,
+};
+use temper_orchestrator::experiment::real_rig::Present;
 use temper_protocol::Header;
 use temper_protocol::control::ActorKind;
 use temper_protocol::s0_scene::{ObjectReset, ObjectResetTopic};
@@ -166,7 +168,7 @@ fn pty(link: &std::path::Path) -> String {
 /// recorded frame of the pin: the orchestrator starts no simulator, the drivers run their
 /// Dynamixel backends, the presenter answers each reset, and the run reaches its decision.
 /// The replayed pin never leaves the table, so every trial fails and M4 (Γ = 100) decides
-/// "not graspable" at trial 4 (SPEC §3 golden values).
+/// "not graspable" at trial 4 (science §3.8 golden values).
 #[test]
 fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
     let dir = scratch("real-rig-s0");

@@ -1,7 +1,7 @@
 //! The reproduction targets on the embedded default experiment, through real processes.
-//! S0 (SPEC §3): on the ball, trials to a decision order M4(Γ=100) ≤ M4(Γ=0.01) < M3 < M1, M2
+//! S0 (science §3.9): on the ball, trials to a decision order M4(Γ=100) ≤ M4(Γ=0.01) < M3 < M1, M2
 //! (Fig 7); on the cube, f stays below F(84) and the decision is graspable in ≥ 90 % of seeds
-//! (Fig 4). S1 (SPEC §4): with ε = 1 the return has no trend over 500 episodes (OLS slope not
+//! (Fig 4). S1 (science §4.6): with ε = 1 the return has no trend over 500 episodes (OLS slope not
 //! significantly ≠ 0 at 95 %), and after training the greedy policy closes in 24–50 actions.
 
 mod common;

@@ -1,4 +1,4 @@
-//! `temper rig check` on an emulated rig (issue 6): the simulator serves S1's two finger servos
+//! `temper rig check` on an emulated rig: the simulator serves S1's two finger servos
 //! as Dynamixel servos on a pseudo-terminal; the check passes on a healthy bus and fails with a
 //! clear report, naming the servo, when the emulator sticks one. Both from a bus file and from
 //! an experiment file's real rig (`--rig`), whose gripper section gives the bus and limits.
@@ -9,7 +9,7 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use common::*;
-use temper_orchestrator::rig_check::BusCheckConfig;
+use temper_orchestrator::tools::rig_check::BusCheckConfig;
 
 /// Starts a simulator serving its fingers on a pty with `faults`; returns it and the pty path.
 fn emulated(dir: &Path, tag: &str, faults: &str) -> (HandRig, String) {

@@ -82,7 +82,7 @@ fn perception_sees_the_presented_object_through_the_processes() {
     );
     assert_eq!(pin.count, 1, "{pin:?}");
     let height = pin.objects[0].max[2];
-    // The pin's top is seen; its bottom centimetre is counted as table (SPEC §1's 1 cm band).
+    // The pin's top is seen; its bottom centimetre is counted as table (science §1.2's 1 cm band).
     assert!((height - PIN.height()).abs() < 0.01, "pin height {height}");
     let empty = look(0);
     assert_eq!(

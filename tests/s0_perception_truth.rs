@@ -1,4 +1,4 @@
-//! S0 perception (SPEC §1) against the simulator's ground truth, in one process: each object
+//! S0 perception (science §1.10) against the simulator's ground truth, in one process: each object
 //! presented on the rig (`s0_world::CAMERA`, the XTION at 640×480, axial noise, quantisation
 //! and projector shadows on, fixed noise seeds) is rendered, perceived, and compared with what
 //! the simulator knows; then the same frame goes through PCD files in all three encodings.
@@ -9,16 +9,16 @@
 use temper_perception::pcd::{DataEncoding, read_pcd, write_pcd};
 use temper_perception::{CloudView, PerceptionConfig, PerceptionError, Scene, perceive};
 use temper_protocol::s0_world::{ObjectKind, XTION};
-use temper_simulator::s0::{
+use temper_sim_world::graspability::{
     Bodies, DepthCamera, Frame, GroundTruth, RenderConfig, SceneObject, TABLE, ground_truth,
     presented_pose, render,
 };
 
-/// SPEC §1 acceptance: the table plane's offset d within 1 cm.
+/// science §1.10 acceptance: the table plane's offset d within 1 cm.
 const PLANE_DISTANCE_TOL_M: f64 = 0.01;
-/// SPEC §1 acceptance: the table normal within 1°.
+/// science §1.10 acceptance: the table normal within 1°.
 const PLANE_ANGLE_TOL_DEG: f64 = 1.0;
-/// SPEC §1 acceptance: the object's centroid within 1 cm.
+/// science §1.10 acceptance: the object's centroid within 1 cm.
 const CENTROID_TOL_M: f64 = 0.01;
 
 /// A fixed noise seed per object, so every run sees the same frames.
@@ -95,7 +95,7 @@ fn perception_finds_the_table_and_each_object_where_the_simulator_put_them() {
         );
 
         // The object. Compare like with like: perception's μ is the centroid of the object's
-        // *visible* points (SPEC §1 step 4), not the centre of mass, so the reference is the
+        // *visible* points (science §1.4), not the centre of mass, so the reference is the
         // simulator's visible centroid (mean of the object's valid noiseless pixels), both in
         // the camera's optical frame (`centroid_camera`, not the table-frame `centroid`).
         // What remains between them is the noise and perception's own cut: object points

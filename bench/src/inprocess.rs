@@ -38,7 +38,8 @@ impl RoundTrip for Call {
             seq,
             detail,
         };
-        verify(seq, self.request.len(), ack.seq, ack.checksum).map_err(corrupt)?;
+        verify(seq, self.request.len(), ack.seq, ack.checksum)
+            .map_err(|m| corrupt(m.to_string()))?;
         let read = checksum(std::hint::black_box(&self.reply));
         if read != expected_checksum(REPLY_BYTES, seq) {
             return Err(corrupt(format!("reply checksum {read}")));

@@ -294,7 +294,7 @@ impl RoundTrip for Ping<'_> {
                 )));
             }
         } else {
-            verify(seq, self.spec.size, s.seq, s.checksum).map_err(corrupt)?;
+            verify(seq, self.spec.size, s.seq, s.checksum).map_err(|m| corrupt(m.to_string()))?;
         }
         let read = checksum(reply.payload());
         if read != expected_checksum(REPLY_BYTES, seq) || reply.payload().len() != REPLY_BYTES {

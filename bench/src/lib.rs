@@ -1,4 +1,4 @@
-//! temper-bench: the control-loop latency harness (issue 5).
+//! temper-bench: the control-loop latency harness.
 //!
 //! Every path is a round trip (request with a payload written by the sender and read in
 //! full by the receiver, 64 B reply) between two real OS processes: the harness re-executes
@@ -15,7 +15,7 @@
 //! - *throughput* ([`throughput`]): S1 epochs and S0 trials per second through the processes,
 //!   and S1 epochs in one process ([`s1_inprocess`]).
 //!
-//! Output ([`write`]): `latency.csv` (ns), `throughput.csv`, `latency.md` (µs, with issue 5's
+//! Output ([`write`]): `latency.csv` (ns), `throughput.csv`, `latency.md` (µs, with the control loop's
 //! targets checked: [`targets`]) and `latency.svg`, with the machine ([`machine`]).
 //! `benches/latency.rs` and a `temper bench` subcommand call the same [`main_with`]; temper's
 //! own hops plug in at [`path::Transport`] and [`connect`].

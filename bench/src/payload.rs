@@ -53,16 +53,36 @@ pub fn expected_touched_checksum(len: usize, seq: u64) -> u64 {
     touched(len).count() as u64 * u64::from(fill_byte(seq))
 }
 
+/// How a reply differs from its request.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum Mismatch {
+    /// It echoes another request's seq.
+    #[error("echoes request {0}")]
+    Seq(u64),
+    /// Its checksum is not the request's.
+    #[error("checksum {got}, expected {want} for {len} bytes")]
+    Checksum {
+        /// The reply's checksum.
+        got: u64,
+        /// The request's.
+        want: u64,
+        /// The request's payload, bytes.
+        len: usize,
+    },
+}
+
 /// Checks a reply's echoed seq and checksum; `Err` says what differs.
-pub fn verify(seq: u64, len: usize, got_seq: u64, got_checksum: u64) -> Result<(), String> {
+pub fn verify(seq: u64, len: usize, got_seq: u64, got_checksum: u64) -> Result<(), Mismatch> {
     if got_seq != seq {
-        return Err(format!("echoes request {got_seq}"));
+        return Err(Mismatch::Seq(got_seq));
     }
     let want = expected_checksum(len, seq);
     if got_checksum != want {
-        return Err(format!(
-            "checksum {got_checksum}, expected {want} for {len} bytes"
-        ));
+        return Err(Mismatch::Checksum {
+            got: got_checksum,
+            want,
+            len,
+        });
     }
     Ok(())
 }
@@ -111,7 +131,11 @@ mod tests {
     fn a_stale_or_partly_written_payload_fails_verification() {
         let mut buf = vec![0u8; 100];
         fill(&mut buf, 3);
-        assert!(verify(4, 100, 3, checksum(&buf)).is_err(), "stale seq");
+        assert_eq!(
+            verify(4, 100, 3, checksum(&buf)),
+            Err(Mismatch::Seq(3)),
+            "stale seq"
+        );
         buf[99] = 0;
         assert!(
             verify(3, 100, 3, checksum(&buf)).is_err(),

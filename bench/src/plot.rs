@@ -5,43 +5,14 @@
 //! and p99 (dashed) against payload size, one colour per transport and wait mode.
 
 use std::path::Path;
-use std::sync::Once;
 
 use plotters::prelude::*;
-use plotters::style::FontStyle;
+use temper_plot::{colour, legend_line, register_font};
 
 use crate::BenchError;
 use crate::measure::STAT_NAMES;
 use crate::path::{Group, Transport, WaitMode};
 use crate::report::{Report, Row};
-
-// The workspace's one bundled font (DejaVu Sans, free licence), so plotters needs no system
-// fonts (CRATES.md, plotters defaults).
-static FONT: &[u8] = include_bytes!("../../orchestrator/assets/DejaVuSans.ttf");
-
-fn register_font() {
-    static ONCE: Once = Once::new();
-    ONCE.call_once(|| {
-        // The font is bundled and known to be valid.
-        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
-    });
-}
-
-const COLOURS: [RGBColor; 13] = [
-    RGBColor(31, 119, 180),
-    RGBColor(255, 127, 14),
-    RGBColor(44, 160, 44),
-    RGBColor(214, 39, 40),
-    RGBColor(148, 103, 189),
-    RGBColor(140, 86, 75),
-    RGBColor(227, 119, 194),
-    RGBColor(127, 127, 127),
-    RGBColor(188, 189, 34),
-    RGBColor(23, 190, 207),
-    RGBColor(0, 0, 0),
-    RGBColor(0, 90, 50),
-    RGBColor(150, 0, 90),
-];
 
 fn plot_err(e: impl std::fmt::Display) -> BenchError {
     BenchError::Plot(e.to_string())
@@ -121,7 +92,7 @@ fn small_paths(
         .draw()
         .map_err(plot_err)?;
     for (i, r) in rows.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
+        let c = colour(i);
         let points: Vec<(f64, f64)> = r
             .summary
             .values()
@@ -137,7 +108,7 @@ fn small_paths(
                 r.spec.transport.name(),
                 r.spec.mode_label()
             ))
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .legend(legend_line(c));
         chart
             .draw_series(points.into_iter().map(|p| Circle::new(p, 3, c.filled())))
             .map_err(plot_err)?;
@@ -201,7 +172,7 @@ fn large_payloads(
         }
     }
     for (i, (t, m)) in lines.iter().enumerate() {
-        let c = COLOURS[i % COLOURS.len()];
+        let c = colour(i);
         let mut mine: Vec<&&Row> = rows
             .iter()
             .filter(|r| r.spec.transport == *t && r.spec.mode == *m)
@@ -218,7 +189,7 @@ fn large_payloads(
             .draw_series(LineSeries::new(at(|r| r.summary.p50), c.stroke_width(2)))
             .map_err(plot_err)?
             .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            .legend(legend_line(c));
         chart
             .draw_series(DashedLineSeries::new(
                 at(|r| r.summary.p99),

@@ -340,7 +340,7 @@ mod tests {
         );
         let md = r.markdown();
         assert!(md.contains("| S1 epochs | one process | 1000 | 0.500 | 2000.0 |"));
-        assert!(md.contains("## Issue 5 targets"));
+        assert!(md.contains("## Control-loop targets"));
     }
 
     #[test]

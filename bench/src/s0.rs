@@ -13,11 +13,10 @@
 use std::path::Path;
 use std::time::Duration;
 
-use temper_learner::GraspabilityConfig;
-use temper_learner::s0::{ACTION_COUNT, GraspAction, TrialError};
-use temper_learner::s0_config::PairSourceSetting;
-use temper_learner::s0_process_rig::ProcessTrialRig;
-use temper_learner::s0_trial::{TrialPlan, TrialPorts, run_trial};
+use temper_graspability::{ACTION_COUNT, GraspAction, TrialError};
+use temper_learner::graspability::{
+    GraspabilityConfig, PairSourceSetting, ProcessTrialRig, TrialPlan, TrialPorts, run_trial,
+};
 use temper_protocol::Header;
 use temper_protocol::control::ActorKind;
 use temper_protocol::gripper::{GripperOp, GripperStatus};

@@ -54,6 +54,8 @@ pub struct Epochs<F> {
     serve: F,
     needs_open: bool,
     name: String,
+    /// The `Open`s sent so far, the first one included.
+    opens: u32,
 }
 
 impl<F: FnMut(GripperCommand) -> Result<GripperStatus, BenchError>> Epochs<F> {
@@ -63,7 +65,14 @@ impl<F: FnMut(GripperCommand) -> Result<GripperStatus, BenchError>> Epochs<F> {
             serve,
             needs_open: true,
             name,
+            opens: 0,
         }
+    }
+
+    /// How often the fingers were opened so far: the first epoch's, then one each time a
+    /// finger reached its limit.
+    pub fn opens(&self) -> u32 {
+        self.opens
     }
 
     fn call(&mut self, seq: u64, op: GripperOp) -> Result<GripperStatus, BenchError> {
@@ -95,6 +104,7 @@ impl<F: FnMut(GripperCommand) -> Result<GripperStatus, BenchError>> RoundTrip fo
             // Seqs of the resets are above every step's, so replies never mix.
             self.call(u64::MAX / 2 + seq, GripperOp::Open)?;
             self.needs_open = false;
+            self.opens += 1;
         }
         Ok(())
     }

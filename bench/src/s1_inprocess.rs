@@ -1,13 +1,15 @@
 //! The S1 epoch in one process, the throughput baseline: the gripper driver's own
 //! `GripperService` (decode, plan the step, drive the backend, build the status) over a servo
-//! bus that is a plain call into the simulator's world (`temper_simulator::serve_gripper_bus`
-//! on a `World`), with the same bus messages the two processes exchange. What it leaves out is
-//! exactly the transport: no channels, no wake-ups, no second or third process.
+//! bus that is a plain call into the simulator's world
+//! (`temper_simulator::coin::serve_gripper_bus` on a `World`), with the same bus messages the
+//! two processes exchange. What it leaves out is exactly the transport: no channels, no
+//! wake-ups, no second or third process.
 
 use temper_gripper_driver::{BackendFault, BusLink, GripperService, SimBackend};
 use temper_protocol::gripper::{GripperCommand, GripperStatus};
 use temper_protocol::servo::{ServoBusState, ServoBusWrite};
-use temper_simulator::{World, serve_gripper_bus};
+use temper_sim_world::coin::World;
+use temper_simulator::coin::serve_gripper_bus;
 
 use crate::BenchError;
 use crate::s1::Epochs;
@@ -23,7 +25,7 @@ impl WorldBus {
     /// A bus over a fresh world of `cfg` (the simulator process's own start).
     pub fn new(cfg: &temper_simulator::Config) -> Self {
         Self {
-            world: World::new(cfg),
+            world: World::new(&cfg.world()),
             ids: cfg.gripper.servo_ids,
         }
     }
@@ -84,5 +86,14 @@ mod tests {
             e.prepare(seq).unwrap();
             e.round_trip(seq).unwrap();
         }
+        let resets = e.opens() - 1;
+        assert!(
+            resets >= 3,
+            "100 epochs reset the fingers only {resets} times"
+        );
+        assert!(
+            resets <= 100 / 2,
+            "a reset after nearly every epoch: {resets}"
+        );
     }
 }

@@ -101,7 +101,7 @@ fn check_reply(name: &str, seq: u64, size: usize, body: &[u8]) -> Result<(), Ben
         detail,
     };
     let (h, payload) = decode_body(body)?;
-    verify(seq, size, h.seq, h.checksum).map_err(corrupt)?;
+    verify(seq, size, h.seq, h.checksum).map_err(|m| corrupt(m.to_string()))?;
     let read = checksum(payload);
     if payload.len() != REPLY_BYTES || read != expected_checksum(REPLY_BYTES, seq) {
         return Err(corrupt(format!("reply payload checksum {read}")));

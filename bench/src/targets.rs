@@ -1,4 +1,4 @@
-//! Issue 5's targets, checked against one run's rows: each met or not, and by how much.
+//! The control loop's targets, checked against one run's rows: each met or not, and by how much.
 //! Nothing here is timed; it reads the report (a quick run's verdicts mean little).
 
 use std::fmt::Write as _;
@@ -210,7 +210,7 @@ pub fn check(report: &Report) -> Vec<Check> {
 
 /// The checks as a markdown section.
 pub fn markdown(report: &Report) -> String {
-    let mut md = String::from("## Issue 5 targets\n\n");
+    let mut md = String::from("## Control-loop targets\n\n");
     if report.quick {
         md.push_str("A quick run: these verdicts come from a handful of samples.\n\n");
     }

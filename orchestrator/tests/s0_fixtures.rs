@@ -1,11 +1,11 @@
-//! The stored S0 reproduction fixtures (SPEC §2): the paper's counts, valid files, pairs at the
-//! presented object in the world frame, and byte-identical regeneration by `temper fixtures`.
-//! No IPC: the pipeline runs in-process (`temper_orchestrator::fixtures`).
+//! The stored S0 reproduction fixtures (science §2.7): the paper's counts, valid files, pairs at
+//! the presented object in the world frame, and byte-identical regeneration by `temper fixtures`.
+//! No IPC: the pipeline runs in-process (`temper_orchestrator::tools::fixtures`).
 
 use std::path::PathBuf;
 
 use temper_grasp_planning::PairFixture;
-use temper_orchestrator::fixtures::{build, file_name, regeneration_command};
+use temper_orchestrator::tools::fixtures::{build, file_name, regeneration_command};
 use temper_protocol::s0_world::{ObjectKind, PRESENT_AT};
 
 fn fixture_path(kind: ObjectKind) -> PathBuf {

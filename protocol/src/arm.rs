@@ -1,5 +1,6 @@
 //! Learner ↔ arm-driver messages, and the arm's sim bus.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Reason, Scope, Topic, impl_message};
@@ -29,8 +30,8 @@ impl ArmMotion {
 }
 
 /// Learner → arm-driver.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ArmGoal")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::ArmGoal"))]
 #[repr(C)]
 pub struct ArmGoal {
     /// Request header; the status echoes `seq`.
@@ -66,8 +67,8 @@ impl ArmOutcome {
 }
 
 /// Arm-driver → learner.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ArmStatus")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::ArmStatus"))]
 #[repr(C)]
 pub struct ArmStatus {
     /// Reply header: echoes the goal's `seq`.
@@ -81,8 +82,12 @@ pub struct ArmStatus {
 }
 
 /// Arm sim backend → simulator: move the tool to a position in the base frame.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SimArmCommand")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::SimArmCommand")
+)]
 #[repr(C)]
 pub struct SimArmCommand {
     /// Request header; the state echoes `seq`.
@@ -92,8 +97,12 @@ pub struct SimArmCommand {
 }
 
 /// Simulator → arm sim backend: where the tool is.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SimArmState")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::SimArmState")
+)]
 #[repr(C)]
 pub struct SimArmState {
     /// Reply header.

@@ -1,12 +1,17 @@
 //! Learner ↔ camera messages of the S1 smart camera (coin detection).
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Reason, Scope, Topic, impl_message};
 
 /// Learner → camera: read the smart camera once.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::CoinRequest")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::CoinRequest")
+)]
 #[repr(C)]
 pub struct CoinRequest {
     /// Request header; the detection echoes `seq`.
@@ -38,8 +43,12 @@ impl CoinOutcome {
 }
 
 /// Camera → learner: one smart-camera reading.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::CoinDetection")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::CoinDetection")
+)]
 #[repr(C)]
 pub struct CoinDetection {
     /// Reply header: echoes the request's `seq`.

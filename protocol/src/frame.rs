@@ -1,13 +1,18 @@
 //! Depth frames: an organized cloud as an iceoryx2 slice of `[f32; 3]`, with this header.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Scope, Topic, impl_message};
 
 /// The user header of a depth frame; the payload is `width × height` points, row-major, in the
 /// camera's optical frame (z forward, x right, y down), NaN where invalid.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("temper::FrameHeader")]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::FrameHeader")
+)]
 #[repr(C)]
 pub struct FrameHeader {
     /// Header: `seq` echoes the [`FrameRequest`] that asked for the frame.
@@ -25,8 +30,12 @@ pub struct FrameHeader {
 }
 
 /// Learner → camera: take one frame.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::FrameRequest")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::FrameRequest")
+)]
 #[repr(C)]
 pub struct FrameRequest {
     /// Request header; the frame echoes `seq`.

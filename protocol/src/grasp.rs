@@ -1,11 +1,11 @@
 //! The S0 grasp vocabulary shared by the learner, the arm driver, grasp planning and the
-//! simulator: the actions A = [|R_v|, ω] (SPEC §3 \[I\]: |R_v| ∈ {0, 1, 2} cm × ω ∈ {top-down,
+//! simulator: the actions A = [|R_v|, ω] (science §3.1 \[I\]: |R_v| ∈ {0, 1, 2} cm × ω ∈ {top-down,
 //! side}) and the one convention for a grasp's approach direction and hand orientation.
 
 use nalgebra::{Matrix3, Point3, Rotation3, UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Number of actions |A| (SPEC §3 \[I\]: 6).
+/// Number of actions |A| (science §3.1 \[I\]: 6).
 pub const ACTION_COUNT: usize = 6;
 
 /// The approach direction ω of a grasp.
@@ -59,7 +59,7 @@ pub fn tool_rotation(approach: &Vector3<f64>, closing: &Vector3<f64>) -> UnitQua
     )))
 }
 
-/// A slide or approach outside SPEC §3's action set.
+/// A slide or approach outside science §3.1's action set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 #[error("slide |R_v| = {0} cm is not one of the S0 actions' 0, 1, 2 cm")]
 pub struct ActionError(pub u8);

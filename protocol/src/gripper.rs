@@ -1,5 +1,6 @@
 //! Learner ↔ gripper-driver messages, in Dynamixel counts (S1 Table I and II).
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Reason, Scope, Topic, impl_message};
@@ -63,8 +64,12 @@ impl FingerAction {
 }
 
 /// Learner → gripper-driver.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::GripperCommand")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::GripperCommand")
+)]
 #[repr(C)]
 pub struct GripperCommand {
     /// Request header; the status echoes `seq`.
@@ -100,8 +105,12 @@ impl GripperOutcome {
 }
 
 /// Gripper-driver → learner: finger state after a command.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::GripperStatus")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::GripperStatus")
+)]
 #[repr(C)]
 pub struct GripperStatus {
     /// Reply header: echoes the command's `seq` and trace id.

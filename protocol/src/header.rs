@@ -1,13 +1,14 @@
 //! The header every data-plane message starts with.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Sequence number, monotonic send time and trace id of one message.
 ///
 /// A reply echoes the `seq` and `trace_id` of the request it answers, so a requester matches
 /// replies to requests and one episode or trial can be followed across processes.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, ZeroCopySend)]
-#[type_name("temper::Header")]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::Header"))]
 #[repr(C)]
 pub struct Header {
     /// Sequence number chosen by the requester; replies echo it.

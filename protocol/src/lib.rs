@@ -14,18 +14,17 @@ pub mod arm;
 pub mod camera;
 pub mod codec;
 pub mod control;
-pub mod cyton;
 pub mod frame;
 pub mod grasp;
 pub mod gripper;
 pub mod header;
-mod joint_grid;
 pub mod percept;
 pub mod s0_record;
 pub mod s0_scene;
 pub mod s0_trial;
 pub mod s0_world;
 pub mod scene;
+pub mod seconds;
 pub mod seed;
 pub mod servo;
 pub mod smart_camera;
@@ -33,6 +32,7 @@ pub mod text;
 pub mod topic;
 
 pub use header::Header;
+pub use seconds::{Seconds, SecondsError, SecondsOrZero};
 pub use text::Reason;
 pub use topic::{ControlTopic, Qos, Scope, Topic};
 
@@ -40,4 +40,18 @@ pub use topic::{ControlTopic, Qos, Scope, Topic};
 pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Re-exported so payload crates derive `ZeroCopySend` against the same iceoryx2.
+#[cfg(feature = "ipc")]
 pub use iceoryx2::prelude::ZeroCopySend;
+
+/// What a data-plane payload must be: iceoryx2's `ZeroCopySend` with the `ipc` feature (the
+/// runtime turns it on), nothing without it, so the pure crates that use these types build with
+/// no IPC crate in their tree.
+#[cfg(feature = "ipc")]
+pub trait ZeroCopy: ZeroCopySend {}
+#[cfg(feature = "ipc")]
+impl<T: ZeroCopySend> ZeroCopy for T {}
+/// What a data-plane payload must be: nothing without the `ipc` feature.
+#[cfg(not(feature = "ipc"))]
+pub trait ZeroCopy {}
+#[cfg(not(feature = "ipc"))]
+impl<T> ZeroCopy for T {}

@@ -1,5 +1,6 @@
-//! Perception → learner and grasp planning: what one depth frame shows (SPEC §1).
+//! Perception → learner and grasp planning: what one depth frame shows (science §1).
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Reason, Scope, Topic, impl_message};
@@ -7,9 +8,13 @@ use crate::{Header, Reason, Scope, Topic, impl_message};
 /// Objects one percept carries, largest first.
 pub const MAX_OBJECTS: usize = 4;
 
-/// One object found in a frame: SPEC §1's μ and extent, in the table frame unless named.
-#[derive(Debug, Clone, Copy, Default, PartialEq, ZeroCopySend)]
-#[type_name("temper::ObjectSummary")]
+/// One object found in a frame: science §1.4's μ and extent, in the table frame unless named.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::ObjectSummary")
+)]
 #[repr(C)]
 pub struct ObjectSummary {
     /// Centroid μ, table frame, m.
@@ -49,8 +54,12 @@ impl PerceptOutcome {
 }
 
 /// Perception's reading of one frame.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ScenePercept")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::ScenePercept")
+)]
 #[repr(C)]
 pub struct ScenePercept {
     /// Header: echoes the frame's (hence the frame request's) `seq` and trace id.

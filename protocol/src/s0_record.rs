@@ -1,4 +1,4 @@
-//! The S0 trial record as journaled (SPEC §3 "The reference trial loop": `record (trial, s, a,
+//! The S0 trial record as journaled (science §3.7: `record (trial, s, a,
 //! success, Ov, f, L, tau, E, decision)`): written by the learner, carried to the orchestrator
 //! in [`crate::control::Report::Trial`], one `trials.csv` row each.
 
@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::grasp::{Approach, GraspAction};
 
-/// The decision the loop took after a trial (SPEC §3 "Stopping rules").
+/// The decision the loop took after a trial (science §3.6).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Decision {
@@ -42,7 +42,7 @@ pub enum Verdict {
     Graspable,
     /// The frustration limit was reached (M3/M4).
     NotGraspable,
-    /// Every pair was dropped (SPEC §3 \[I\]: not graspable).
+    /// Every pair was dropped (science §3.6 \[I\]: not graspable).
     Exhausted,
 }
 

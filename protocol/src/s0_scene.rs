@@ -1,6 +1,7 @@
 //! S0 scene messages: presenting an object for a trial, and the world state the camera's sim
 //! source renders.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::s0_world::ObjectKind;
@@ -29,8 +30,12 @@ impl ObjectKind {
 
 /// Learner → simulator: present `object` for a trial, seeded by `trial_seed` (the small
 /// placement jitter is its only random draw). Answered with a [`crate::scene::SceneReady`].
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ObjectReset")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::ObjectReset")
+)]
 #[repr(C)]
 pub struct ObjectReset {
     /// Request header; the reply echoes `seq`.
@@ -42,8 +47,12 @@ pub struct ObjectReset {
 }
 
 /// Camera (sim source) → simulator: what does the world look like now?
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::WorldRequest")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::WorldRequest")
+)]
 #[repr(C)]
 pub struct WorldRequest {
     /// Request header; the state echoes `seq`.
@@ -51,8 +60,8 @@ pub struct WorldRequest {
 }
 
 /// Simulator → camera: the object on the table, world frame.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::WorldState")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::WorldState"))]
 #[repr(C)]
 pub struct WorldState {
     /// Reply header.

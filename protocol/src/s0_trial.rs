@@ -2,6 +2,7 @@
 //! S0 goals, and the arm sim backend's tool link to the simulator. Every pose is in the table
 //! frame (= the world frame of a sim rig: z up, table top z = 0, arm base at the origin), m.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Reason, Scope, Topic, impl_message};
@@ -31,8 +32,12 @@ impl PairSource {
 }
 
 /// Learner → grasp-planning: the candidate pairs of the object on the table.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::GraspPairsRequest")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::GraspPairsRequest")
+)]
 #[repr(C)]
 pub struct GraspPairsRequest {
     /// Request header; the reply echoes `seq`.
@@ -65,8 +70,8 @@ impl PairsOutcome {
 }
 
 /// Grasp-planning → learner: the object's pairs, index ρ = position in `pairs`.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::GraspPairs")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::GraspPairs"))]
 #[repr(C)]
 pub struct GraspPairs {
     /// Reply header.
@@ -108,8 +113,8 @@ impl S0Step {
 }
 
 /// Learner → arm-driver: one step of an S0 trial on grasp pair `pair` with action `action`.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::S0ArmGoal")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::S0ArmGoal"))]
 #[repr(C)]
 pub struct S0ArmGoal {
     /// Request header; the status echoes `seq`.
@@ -123,8 +128,12 @@ pub struct S0ArmGoal {
 }
 
 /// Arm-driver → learner; `outcome` is an [`crate::arm::ArmOutcome`] wire value.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::S0ArmStatus")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::S0ArmStatus")
+)]
 #[repr(C)]
 pub struct S0ArmStatus {
     /// Reply header.
@@ -142,8 +151,12 @@ pub struct S0ArmStatus {
 }
 
 /// Arm sim backend → simulator: the tool is now at `tool_pose` (the end of one trajectory).
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SimToolCommand")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::SimToolCommand")
+)]
 #[repr(C)]
 pub struct SimToolCommand {
     /// Request header; the state echoes `seq`.
@@ -161,8 +174,12 @@ pub struct SimToolCommand {
 }
 
 /// Simulator → arm sim backend: the tool, and whether it holds the object.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SimToolState")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::SimToolState")
+)]
 #[repr(C)]
 pub struct SimToolState {
     /// Reply header.

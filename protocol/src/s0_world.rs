@@ -6,7 +6,7 @@
 //! at the origin. The camera's optical frame follows PCL/ROS: z forward, x right, y down.
 //! Lengths in m, masses in kg.
 
-/// The three objects of S0 (SPEC §3 "The simulated objects").
+/// The three objects of S0 (science §3.10).
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, serde::Serialize, serde::Deserialize,
 )]
@@ -132,7 +132,7 @@ pub const BALL: ObjectSpec = ObjectSpec {
     com_height_m: 0.040,
 };
 
-// SPEC §3: the ball is larger than the gripper can hold across its middle.
+// science §3.10: the ball is larger than the gripper can hold across its middle.
 const _: () = match BALL.shape {
     ObjectShape::Sphere { radius } => assert!(2.0 * radius > GRIPPER.max_aperture_m),
     _ => panic!("the ball is a sphere"),
@@ -154,7 +154,7 @@ pub struct GripperSpec {
     pub finger_length_m: f64,
 }
 
-/// \[I\] The gripper of SPEC §5 (the Cyton's own gripper; dimensions are our reading).
+/// \[I\] The gripper of science §5.3 (the Cyton's own gripper; dimensions are our reading).
 pub const GRIPPER: GripperSpec = GripperSpec {
     max_aperture_m: 0.065,
     finger_width_m: 0.018,
@@ -183,7 +183,7 @@ pub struct Intrinsics {
     pub max_range_m: f64,
 }
 
-/// SPEC §1: the ASUS Xtion Pro Live at VGA.
+/// science §1.8: the ASUS Xtion Pro Live at VGA.
 pub const XTION: Intrinsics = Intrinsics {
     width: 640,
     height: 480,
@@ -212,12 +212,12 @@ impl Intrinsics {
     }
 }
 
-/// SPEC §1 axial noise of the Xtion (Nguyen et al. 2012): σ_z = 0.0012 + 0.0019·(z − 0.4)², m.
+/// science §1.8 axial noise of the Xtion (Nguyen et al. 2012): σ_z = 0.0012 + 0.0019·(z − 0.4)², m.
 pub fn axial_noise_sigma(z: f64) -> f64 {
     0.0012 + 0.0019 * (z - 0.4).powi(2)
 }
 
-/// SPEC §1 depth quantisation step at depth z: Δz ≈ 2.9·10⁻³·z², m.
+/// science §1.8 depth quantisation step at depth z: Δz ≈ 2.9·10⁻³·z², m.
 pub fn depth_step(z: f64) -> f64 {
     2.9e-3 * z * z
 }

@@ -3,13 +3,14 @@
 //! On a simulated rig the simulator resets the world from the episode seed, so the episode's
 //! physics depends on (experiment seed, run, episode) and never on the rig that runs it.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Scope, Topic, impl_message};
 
 /// Learner → simulator: put a fresh scene on the table, seeded by `episode_seed`.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SceneReset")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::SceneReset"))]
 #[repr(C)]
 pub struct SceneReset {
     /// Request header; the reply echoes `seq`.
@@ -19,8 +20,8 @@ pub struct SceneReset {
 }
 
 /// Simulator → learner: the scene is reset.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::SceneReady")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::SceneReady"))]
 #[repr(C)]
 pub struct SceneReady {
     /// Reply header.

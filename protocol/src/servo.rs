@@ -3,6 +3,7 @@
 //! It mirrors a Dynamixel bus (sync-write of goal positions, read of present position and load),
 //! so the `sim` and Dynamixel backends sit behind one backend interface.
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 use crate::{Header, Scope, Topic, impl_message};
@@ -11,8 +12,12 @@ use crate::{Header, Scope, Topic, impl_message};
 pub const MAX_SERVOS: usize = 8;
 
 /// Driver → simulator: goal positions (a sync-write), or a read when `write` is 0.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ServoBusWrite")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::ServoBusWrite")
+)]
 #[repr(C)]
 pub struct ServoBusWrite {
     /// Request header; the state echoes `seq`.
@@ -60,8 +65,12 @@ impl ServoBusWrite {
 }
 
 /// Simulator → driver: present position and load of the addressed servos.
-#[derive(Debug, Clone, Copy, ZeroCopySend)]
-#[type_name("temper::ServoBusState")]
+#[derive(Debug, Clone, Copy)]
+#[cfg_attr(
+    feature = "ipc",
+    derive(ZeroCopySend),
+    type_name("temper::ServoBusState")
+)]
 #[repr(C)]
 pub struct ServoBusState {
     /// Reply header: echoes the write's `seq`.

@@ -1,4 +1,4 @@
-//! The S1 smart-camera datagram (SPEC §4): ASCII `x,y,d\n`, decimal mm in the camera frame;
+//! The S1 smart-camera datagram (science §4.4): ASCII `x,y,d\n`, decimal mm in the camera frame;
 //! `0,0,0\n` means no coin (the Nothing state). One parser for every source.
 
 /// The datagram a camera sends to ask an on-request smart camera for one reading.

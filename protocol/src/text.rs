@@ -1,13 +1,14 @@
 //! A bounded UTF-8 text that fits in a zero-copy message (error reasons).
 
+#[cfg(feature = "ipc")]
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Capacity of a [`Reason`] in bytes.
 pub const REASON_CAPACITY: usize = 118;
 
 /// A short human-readable reason, truncated at a character boundary to [`REASON_CAPACITY`].
-#[derive(Clone, Copy, PartialEq, Eq, ZeroCopySend)]
-#[type_name("temper::Reason")]
+#[derive(Clone, Copy, PartialEq, Eq)]
+#[cfg_attr(feature = "ipc", derive(ZeroCopySend), type_name("temper::Reason"))]
 #[repr(C)]
 pub struct Reason {
     len: u16,

@@ -7,6 +7,7 @@
 
 use serde::{Serialize, de::DeserializeOwned};
 
+use crate::ZeroCopy;
 use crate::header::Message;
 
 /// Where a service lives: on one rig, or once for the whole deployment.
@@ -48,7 +49,7 @@ impl Qos {
 /// A data-plane topic: a `#[repr(C)]` payload on a named service.
 pub trait Topic {
     /// The zero-copy payload.
-    type Payload: Message + iceoryx2::prelude::ZeroCopySend;
+    type Payload: Message + ZeroCopy;
     /// Path below the scope, e.g. `gripper/command`.
     const PATH: &'static str;
     /// Rig or deployment scope.

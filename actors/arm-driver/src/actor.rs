@@ -8,14 +8,14 @@ use temper_protocol::s0_trial::{S0ArmGoalTopic, S0ArmStatusTopic};
 use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ActorArgs, Flow, Receiver, RuntimeError, Sender};
 
-use crate::backend::ArmBackend;
+use crate::coin::backend::ArmBackend;
+use crate::coin::driver::Driver;
+use crate::coin::sim::SimArm;
 use crate::config::{Backend, Config, Mode};
-use crate::driver::Driver;
-use crate::dynamixel::DynamixelJoints;
-use crate::s0_backend::ToolBackend;
-use crate::s0_driver::S0Driver;
-use crate::s0_sim::SimTool;
-use crate::sim::SimArm;
+use crate::graspability::backend::ToolBackend;
+use crate::graspability::driver::S0Driver;
+use crate::graspability::dynamixel::DynamixelJoints;
+use crate::graspability::sim::SimTool;
 
 /// Runs the arm driver until shutdown: connects its backend, then answers every goal of its
 /// mode — [`ArmGoalTopic`] with [`ArmStatusTopic`] (`coin`), [`S0ArmGoalTopic`] with

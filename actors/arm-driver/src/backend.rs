@@ -1,9 +1,19 @@
-//! The interface every S1 arm backend implements (sim today, a Dynamixel arm later), and the
-//! faults every backend (S1 and S0) reports.
+//! The faults every arm backend reports, S1's ([`crate::coin::ArmBackend`]) and S0's
+//! ([`crate::graspability::ToolBackend`]).
 
+use std::fmt;
 use std::time::Duration;
 
-use crate::envelope::Shown;
+/// A position shown as `(x, y, z)` with mm resolution.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Shown(pub [f32; 3]);
+
+impl fmt::Display for Shown {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let [x, y, z] = self.0;
+        write!(f, "({x:.3}, {y:.3}, {z:.3})")
+    }
+}
 
 /// Why a backend could not complete a motion.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -57,15 +67,4 @@ pub enum BackendFault {
     /// outside the joint limits, …), with its reason.
     #[error(transparent)]
     Bus(#[from] temper_servo_bus::BusFault),
-}
-
-/// An arm that moves its tool to a position in the base frame.
-///
-/// The driver has checked the goal against the envelope before calling; a backend only moves.
-pub trait ArmBackend {
-    /// Moves the tool to `target_m` (base frame, m) and returns where it ended up.
-    fn move_to(&mut self, target_m: [f32; 3]) -> Result<[f32; 3], BackendFault>;
-
-    /// The trace id of the goal about to be served, for backends whose messages carry one.
-    fn set_trace(&mut self, _trace_id: u64) {}
 }

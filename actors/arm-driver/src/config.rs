@@ -3,13 +3,14 @@
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use temper_protocol::Seconds;
 use temper_protocol::arm::ArmMotion;
 
-use crate::dynamixel::ArmDynamixel;
-use crate::envelope::{Envelope, EnvelopeError};
-use crate::geometry::RigGeometry;
-use crate::motion_config::{MotionConfig, MotionConfigError};
-use crate::planner::{Planner, Poses};
+use crate::coin::envelope::{Envelope, EnvelopeError};
+use crate::coin::geometry::RigGeometry;
+use crate::coin::planner::{Planner, Poses};
+use crate::graspability::dynamixel::ArmDynamixel;
+use crate::graspability::motion::{MotionConfig, MotionConfigError};
 
 /// Which arm the driver moves.
 #[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
@@ -50,9 +51,9 @@ pub struct Config {
     /// Home, away and over-target poses.
     pub poses: Poses,
     /// How long to wait at start for the backend (the simulator) to appear, s.
-    pub connect_timeout_s: f64,
+    pub connect_timeout_s: Seconds,
     /// How long one motion may take before it is a fault, s.
-    pub reply_timeout_s: f64,
+    pub reply_timeout_s: Seconds,
     /// Largest distance between goal and reached position before it is a fault, m.
     pub reach_tolerance_m: f32,
     /// \[I\] S0: largest angle between the commanded and the reached tool orientation before
@@ -73,8 +74,8 @@ impl Default for Config {
             envelope: Envelope::default(),
             geometry: RigGeometry::default(),
             poses: Poses::default(),
-            connect_timeout_s: 10.0,
-            reply_timeout_s: 10.0,
+            connect_timeout_s: Seconds::lit(10.0),
+            reply_timeout_s: Seconds::lit(10.0),
             reach_tolerance_m: 0.005,
             orientation_tolerance_deg: 1.0,
             motion: MotionConfig::default(),
@@ -129,7 +130,7 @@ pub enum ConfigError {
     /// The Dynamixel backend is unusable (or asked for in `coin` mode).
     #[error("`dynamixel`: {0}")]
     Dynamixel(String),
-    /// A duration or tolerance is not positive.
+    /// A tolerance is not positive.
     #[error("`{field}` = {value} must be a positive number")]
     NotPositive {
         /// The field.
@@ -137,13 +138,6 @@ pub enum ConfigError {
         /// Its value.
         value: f64,
     },
-}
-
-fn seconds(field: &'static str, value: f64) -> Result<Duration, ConfigError> {
-    Duration::try_from_secs_f64(value)
-        .ok()
-        .filter(|d| !d.is_zero())
-        .ok_or(ConfigError::NotPositive { field, value })
 }
 
 impl Config {
@@ -203,8 +197,8 @@ impl Config {
             mode: self.mode,
             backend: self.backend,
             planner,
-            connect_timeout: seconds("connect_timeout_s", self.connect_timeout_s)?,
-            reply_timeout: seconds("reply_timeout_s", self.reply_timeout_s)?,
+            connect_timeout: self.connect_timeout_s.duration(),
+            reply_timeout: self.reply_timeout_s.duration(),
             reach_tolerance_m: tol,
             orientation_tolerance_rad: deg.to_radians(),
             motion: self.motion.clone(),
@@ -277,13 +271,44 @@ mod tests {
         assert!(
             bad(|c| c.geometry.camera_origin_in_base_m[1] = f32::INFINITY).contains("geometry")
         );
-        assert!(bad(|c| c.reply_timeout_s = 0.0).contains("reply_timeout_s"));
-        assert!(bad(|c| c.connect_timeout_s = f64::NAN).contains("connect_timeout_s"));
         assert!(bad(|c| c.reach_tolerance_m = -1.0).contains("reach_tolerance_m"));
         assert!(bad(|c| c.orientation_tolerance_deg = 0.0).contains("orientation_tolerance_deg"));
         assert_eq!(
             bad(|c| c.motion.lift_height_m = 0.0),
             "`motion.lift_height_m`: 0 must be a positive number"
+        );
+    }
+
+    #[test]
+    fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
+        for field in ["connect_timeout_s", "reply_timeout_s"] {
+            for (value, bound) in [
+                ("1e20", "beyond the bound of 1000000 s"),
+                ("0", "must be more than 0 s"),
+                ("-1", "must be more than 0 s"),
+            ] {
+                let json = format!(r#"{{"{field}":{value}}}"#);
+                let e = serde_json::from_str::<Config>(&json)
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains(bound), "{json}: {e}");
+            }
+        }
+        let c: Config = serde_json::from_str(r#"{"motion":{"speeds":{"period_s":0.5}}}"#).unwrap();
+        assert_eq!(c.motion.speeds.period_s, Seconds::lit(0.5));
+        let e = serde_json::from_str::<Config>(r#"{"motion":{"speeds":{"period_s":1e20}}}"#)
+            .unwrap_err();
+        assert!(e.to_string().contains("beyond the bound"), "{e}");
+    }
+
+    #[test]
+    fn the_actor_refuses_a_bad_seconds_field_before_it_starts() {
+        let mut args = temper_runtime::ActorArgs::new("temper-unused-domain", "rig0");
+        args.config = Some(r#"{"connect_timeout_s":1e20}"#.into());
+        let e = format!("{:#}", crate::run(&args).unwrap_err());
+        assert!(
+            e.contains("`connect_timeout_s`") && e.contains("beyond the bound of 1000000 s"),
+            "{e}"
         );
     }
 }

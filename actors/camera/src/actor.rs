@@ -8,10 +8,10 @@ use temper_runtime::channel::Role;
 use temper_runtime::frame_channel::FrameSender;
 use temper_runtime::{Actor, ActorArgs, Flow, Receiver, Sender};
 
+use crate::coin::SmartCameraLink;
+use crate::coin::detection::detection;
 use crate::config::Config;
-use crate::depth_source::DepthSource;
-use crate::detection::detection;
-use crate::link::SmartCameraLink;
+use crate::graspability::DepthSource;
 
 /// Runs the camera actor until shutdown: binds the smart-camera socket, then answers every
 /// [`CoinRequestTopic`] request with a [`CoinDetectionTopic`] reply.

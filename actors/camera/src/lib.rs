@@ -1,23 +1,31 @@
 //! temper-camera: the camera actor of a rig. It serves two things:
 //!
-//! - **coin readings** (S1) from the smart-camera UDP source (SPEC §4), below;
+//! - **coin readings** (S1) from the smart-camera UDP source (science §4.4), below;
 //! - **depth frames** (S0) on request ([`temper_protocol::frame::FrameRequestTopic`]), as
 //!   organized `[f32; 3]` clouds on the zero-copy frame service, from one of two sources
-//!   ([`depth_source`]): `depth`, rendered from the simulator's world ([`depth_sim`], a sim
-//!   rig), or `pcd`, replayed from recorded PCD files ([`replay`], see "PCD replay" below).
-//!   Perception and planning cannot tell the two apart, except by the frames' content.
+//!   ([`graspability::DepthSource`]): `depth`, rendered from the simulator's world
+//!   ([`graspability::sim`], a sim rig), or `pcd`, replayed from recorded PCD files
+//!   ([`graspability::replay`], see "PCD replay" below). Perception and planning cannot tell
+//!   the two apart, except by the frames' content.
+//!
+//! # Layout
+//! - [`coin`] (S1): the smart camera's UDP link, its receiver thread, the reading board and
+//!   the coin detection; the `udp` section ([`coin::UdpConfig`]).
+//! - [`graspability`] (S0): the depth sources (sim renderer, PCD replay with its pacing and
+//!   playlist); the `depth` and `pcd` sections ([`graspability::config`]).
+//! - [`config`]: the actor's JSON, one section per source; [`actor`]: the actor ([`run`]).
 //!
 //! # Dependencies
 //! - `temper-protocol`, `temper-runtime`: the messages and the actor harness (IPC).
-//! - `temper-simulator`: the sim source's world model and renderer (the one sharing DESIGN.md
-//!   allows), and the S0 camera mount used as the replay's default pose.
+//! - `temper-sim-world`: the sim source's world model and renderer (the library the simulator
+//!   serves too), and the S0 camera mount used as the replay's default pose.
 //! - `temper-pcd`: PCL's PCD reader for the replay, the same one perception uses.
 //! - `serde`/`serde_json`: the typed JSON configuration; `thiserror` in the library, `anyhow`
 //!   in [`run`]; `tracing` for logs.
 //!
 //! # The smart-camera datagram
 //!
-//! The smart camera (SPEC §4 "Smart camera (UDP)") runs a Read → OK / Nothing state machine
+//! The smart camera (science §4.4) runs a Read → OK / Nothing state machine
 //! and reports each reading as one UDP datagram of ASCII text:
 //!
 //! | datagram | meaning |
@@ -77,9 +85,9 @@
 //! | `files` | `[]` | the files, played in this order |
 //! | `dir` | none | or a folder: its `*.pcd` files (any case) in name (byte) order, listed once at start |
 //! | `loop` | `true` | after the last file start again; `false`: later requests are refused with "replay is over" |
-//! | `fps` | `30` | frames per second (SPEC §1: the Xtion's 30 fps), at most 1000; `0` = as fast as asked |
+//! | `fps` | `30` | frames per second (science §1.8: the Xtion's 30 fps), at most 1000; `0` = as fast as asked |
 //! | `width`, `height` | 640, 480 | the image: every file must be an organized cloud of exactly this size |
-//! | `intrinsics` | Xtion scaled | `[fx, fy, cx, cy]` in px (SPEC §1 Xtion at 640×480, scaled to the image), copied into each frame header |
+//! | `intrinsics` | Xtion scaled | `[fx, fy, cx, cy]` in px (science §1.8 Xtion at 640×480, scaled to the image), copied into each frame header |
 //! | `camera_pose` | the S0 mount | optical frame → world (robot base) as `[tx, ty, tz, qx, qy, qz, qw]`, m; the quaternion is normalised (its norm must be within 10⁻³ of 1) |
 //!
 //! Exactly one of `files` and `dir` is given; relative paths resolve against the camera
@@ -89,9 +97,10 @@
 //! its hand-eye calibration (most tools print translation then quaternion x y z w, this order);
 //! the grasp planner turns the cloud into world coordinates with `camera_pose`.
 //!
-//! **Pacing** ([`pacing`]): at `fps > 0` frames go out on a grid of ticks `k / fps` s after the
-//! source started, one frame per tick, a request waiting for the next free tick (at most one
-//! period, a burst is spread out); `device_time_ns` in the header is the tick's time. At
+//! **Pacing** ([`graspability::pacing`]): at `fps > 0` frames go out on a grid of ticks
+//! `k / fps` s after the source started, one frame per tick, a request waiting for the next
+//! free tick (at most one period, a burst is spread out); `device_time_ns` in the header is
+//! the tick's time. At
 //! `fps = 0` each request is answered as soon as its file is read. Keep `1 / fps` well below
 //! the requesters' reply timeouts.
 //!
@@ -100,7 +109,7 @@
 //! unorganized `HEIGHT 1` cloud is refused), in metres in the camera *optical* frame (z
 //! forward, x right, y down), NaN for pixels without a return. A file that cannot be read, is
 //! truncated or malformed, has another size, or has no valid point is refused with an error
-//! naming the file and the problem ([`replay::ReplayError`]): the request gets no frame (the
+//! naming the file and the problem ([`ReplayError`]): the request gets no frame (the
 //! requester times out), the camera logs a warning and the next request gets the next file.
 //! A configuration error (a missing folder, an empty list, a bad pose) stops the camera at
 //! start with the field named.
@@ -129,21 +138,13 @@
 #![warn(missing_docs)]
 
 pub mod actor;
-pub mod board;
+pub mod coin;
 pub mod config;
-pub mod depth_pcd;
-pub mod depth_sim;
-pub mod depth_source;
-pub mod detection;
-pub mod link;
-pub mod pacing;
-pub mod playlist;
-pub mod receiver;
-pub mod replay;
-pub mod replay_config;
+pub mod graspability;
 
 pub use actor::run;
-pub use config::{Config, Mode, UdpConfig, UdpSettings};
-pub use link::{NoAnswer, SmartCameraLink};
-pub use replay::{Replay, ReplayError, ReplayFrame, load_frame};
-pub use replay_config::{PcdReplayConfig, ReplaySettings};
+pub use coin::{Mode, NoAnswer, SmartCameraLink, UdpConfig, UdpSettings};
+pub use config::Config;
+pub use graspability::{
+    PcdReplayConfig, Replay, ReplayError, ReplayFrame, ReplaySettings, load_frame,
+};

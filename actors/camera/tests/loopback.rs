@@ -7,6 +7,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
 use temper_camera::{NoAnswer, SmartCameraLink, UdpConfig};
+use temper_protocol::Seconds;
 use temper_protocol::smart_camera::{self, Reading, TRIGGER};
 
 const GARBAGE: [&[u8]; 5] = [
@@ -64,7 +65,7 @@ fn a_garbage_flood_neither_crashes_nor_starves_a_valid_answer() {
     let (camera, camera_thread) = fake_camera(1);
     let settings = UdpConfig {
         trigger: Some(camera.to_string()),
-        answer_timeout_s: 1.0,
+        answer_timeout_s: Seconds::lit(1.0),
         ..UdpConfig::default()
     }
     .validate()

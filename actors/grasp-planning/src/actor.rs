@@ -28,7 +28,7 @@ pub fn serve_pairs(actor: &Actor, cfg: &Config) -> anyhow::Result<()> {
     // Requests first, so a learner that asks while perception is awaited is queued, not lost.
     let requests = Receiver::<GraspPairsRequestTopic>::open(actor, Role::Serve)?;
     let replies = Sender::<GraspPairsTopic>::open(actor, Role::Serve)?;
-    let percepts = match open_percepts(actor, Duration::from_secs_f64(cfg.connect_timeout_s)) {
+    let percepts = match open_percepts(actor, cfg.connect_timeout_s.duration()) {
         Err(RuntimeError::Shutdown) => return Ok(()),
         other => other?,
     };

@@ -1,5 +1,5 @@
 //! S0 Algorithm 1: candidate grasp pairs from the cross-sections of the edge cloud H at three
-//! reference heights (SPEC §2, the \[I\] "exact procedure").
+//! reference heights (science §2.2, §2.3, the \[I\] procedure).
 
 use std::collections::HashSet;
 
@@ -16,13 +16,13 @@ const MIN_ANCHOR_OFFSET_M: f64 = 1e-6;
 /// Deviations this close are a tie (rounding of atan2 on mirror-symmetric points), rad.
 const ANGLE_TIE_RAD: f64 = 1e-9;
 
-/// The tolerances of Algorithm 1 (SPEC §2 \[I\]).
+/// The tolerances of Algorithm 1 (science §2.2, §2.3 \[I\]).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct PairConfig {
-    /// δ_z: half thickness of a cross-section, m (SPEC §2: 5 mm).
+    /// δ_z: half thickness of a cross-section, m (science §2.2: 5 mm).
     pub delta_z_m: f64,
-    /// δ_θ: how far the direction q → p may deviate from q → ref, degrees (SPEC §2: 3°).
+    /// δ_θ: how far the direction q → p may deviate from q → ref, degrees (science §2.3: 3°).
     pub delta_theta_deg: f64,
     /// How far the top and bottom references move inwards from z_max and z_min, m, so that
     /// their sections are not empty (\[I\] 5 mm; capped at half the object's height).
@@ -56,7 +56,7 @@ impl PairConfig {
 }
 
 /// The three reference heights of Algorithm 1, in the order of [`Reference::ALL`]:
-/// z_max − inset, z_min + inset and μ_z (SPEC §2), table frame, m.
+/// z_max − inset, z_min + inset and μ_z (science §2.2), table frame, m.
 ///
 /// The inset is capped at half of z_max − z_min, so a flat object's top and bottom references
 /// meet in its middle instead of crossing. `edges` must not be empty (it is `validate`d).
@@ -79,7 +79,7 @@ pub fn reference_heights(
     ])
 }
 
-/// SPEC §2: the cross-section C(z_ref) = { h ∈ H : |h_z − z_ref| ≤ δ_z }, as indices into H.
+/// science §2.2: the cross-section C(z_ref) = { h ∈ H : |h_z − z_ref| ≤ δ_z }, as indices into H.
 pub fn cross_section(edges: &[Point3<f64>], z_ref: f64, delta_z: f64) -> Vec<usize> {
     edges
         .iter()

@@ -3,10 +3,11 @@
 use std::path::PathBuf;
 
 use serde::{Deserialize, Serialize};
+use temper_protocol::Seconds;
 
 use crate::{FeasibilityConfig, PairConfig, PlanError};
 
-/// The actor's configuration; `Default` holds the SPEC defaults.
+/// The actor's configuration; `Default` holds the defaults of science §2.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct Config {
@@ -16,10 +17,10 @@ pub struct Config {
     /// How long to wait at start for perception's scene and edge-cloud services, s; if they do
     /// not come, the actor serves anyway (fixture requests need no perception) and picks them
     /// up when perception starts.
-    pub connect_timeout_s: f64,
+    pub connect_timeout_s: Seconds,
     /// How long a live request waits for perception's edge cloud of its trial, s; keep it
     /// below the learner's reply timeout so the learner gets the reason, not a timeout.
-    pub reply_timeout_s: f64,
+    pub reply_timeout_s: Seconds,
     /// Algorithm 1 and the feasibility filter of live requests.
     pub live: LiveConfig,
 }
@@ -28,14 +29,14 @@ impl Default for Config {
     fn default() -> Self {
         Self {
             fixtures_dir: PathBuf::from("fixtures"),
-            connect_timeout_s: 20.0,
-            reply_timeout_s: 5.0,
+            connect_timeout_s: Seconds::lit(20.0),
+            reply_timeout_s: Seconds::lit(5.0),
             live: LiveConfig::default(),
         }
     }
 }
 
-/// How a live request plans on perception's edge cloud (SPEC §2).
+/// How a live request plans on perception's edge cloud (science §2.7).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct LiveConfig {
@@ -59,10 +60,8 @@ impl Default for LiveConfig {
 }
 
 impl Config {
-    /// Checks every field's range.
+    /// Checks every field's range (the timeouts are [`Seconds`], bounded when they are read).
     pub fn validate(&self) -> Result<(), PlanError> {
-        crate::error::positive("connect_timeout_s", self.connect_timeout_s)?;
-        crate::error::positive("reply_timeout_s", self.reply_timeout_s)?;
         self.live.pairs.validate()?;
         self.live.feasibility.validate()?;
         if !self.live.on_table_max_m.is_finite() {
@@ -97,12 +96,6 @@ mod tests {
 
     #[test]
     fn bad_values_are_named() {
-        let cfg = Config {
-            reply_timeout_s: 0.0,
-            ..Config::default()
-        };
-        let e = cfg.validate().unwrap_err().to_string();
-        assert!(e.contains("reply_timeout_s"), "{e}");
         let mut cfg = Config::default();
         cfg.live.pairs.delta_z_m = -1.0;
         assert!(
@@ -110,6 +103,37 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("delta_z_m")
+        );
+    }
+
+    #[test]
+    fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
+        for field in ["connect_timeout_s", "reply_timeout_s"] {
+            for (value, bound) in [
+                ("1e20", "beyond the bound of 1000000 s"),
+                ("0", "must be more than 0 s"),
+                ("-1", "must be more than 0 s"),
+            ] {
+                let json = format!(r#"{{"{field}":{value}}}"#);
+                let e = serde_json::from_str::<Config>(&json)
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains(bound), "{json}: {e}");
+            }
+        }
+        let cfg: Config = serde_json::from_str(r#"{"reply_timeout_s":2.5}"#).unwrap();
+        assert_eq!(cfg.reply_timeout_s.get(), 2.5);
+        assert_eq!(cfg.connect_timeout_s, Config::default().connect_timeout_s);
+    }
+
+    #[test]
+    fn the_actor_refuses_a_bad_seconds_field_before_it_starts() {
+        let mut args = temper_runtime::ActorArgs::new("temper-unused-domain", "rig0");
+        args.config = Some(r#"{"connect_timeout_s":1e20}"#.into());
+        let e = format!("{:#}", crate::run(&args).unwrap_err());
+        assert!(
+            e.contains("`connect_timeout_s`") && e.contains("beyond the bound of 1000000 s"),
+            "{e}"
         );
     }
 }

@@ -1,19 +1,20 @@
-//! SPEC §2's feasibility filter: aperture, reach, inverse kinematics for at least one approach,
-//! and fingers clear of the table and the object at the pre-grasp pose.
+//! science §2.5's feasibility filter: aperture, reach, inverse kinematics for at least one
+//! approach, and fingers clear of the table and the object at the pre-grasp pose.
 
 use nalgebra::{Isometry3, Translation3, Vector3};
 use serde::{Deserialize, Serialize};
 use temper_protocol::s0_world::{GripperSpec, ObjectShape};
 
+use crate::collision_scene::{CollisionScene, ObjectSolid};
 use crate::error::{non_negative, positive};
-use crate::parry_glue::{CollisionScene, ObjectSolid};
 use crate::{Approach, GraspPair, Observation, PlanError, Reach, tool_pose, tool_pose_in_table};
 
 /// The feasibility filter's own parameters (the gripper's come from [`GripperSpec`]).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct FeasibilityConfig {
-    /// The midpoint must lie within this distance of the arm base, world frame, m (SPEC §2: 0.45).
+    /// The midpoint must lie within this distance of the arm base, world frame, m
+    /// (science §2.5: 0.45).
     pub reach_m: f64,
     /// \[I\] How far the fingertips reach past the contact points along the approach, m (0: the
     /// contacts lie in the fingertips' plane, the arm driver's finger model).
@@ -76,7 +77,7 @@ pub enum ApproachOutcome {
     ObjectCollision,
 }
 
-/// Why a pair is not feasible (SPEC §2).
+/// Why a pair is not feasible (science §2.5).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, thiserror::Error)]
 #[serde(rename_all = "kebab-case")]
 pub enum Rejection {
@@ -107,9 +108,10 @@ pub enum Rejection {
     FingerObjectCollision,
 }
 
-/// The filter's answer for one pair.
+/// The filter's answer for one pair: each approach's outcome, and why the pair is not
+/// feasible, if it is not.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct Verdict {
+pub struct PairFeasibility {
     /// The top-down approach's outcome.
     pub top_down: ApproachOutcome,
     /// The side approach's outcome.
@@ -118,7 +120,7 @@ pub struct Verdict {
     pub rejection: Option<Rejection>,
 }
 
-impl Verdict {
+impl PairFeasibility {
     /// Whether the pair passed: at least one approach is [`ApproachOutcome::Clear`].
     pub fn is_feasible(&self) -> bool {
         self.rejection.is_none()
@@ -178,9 +180,9 @@ impl<R: Reach> Feasibility<R> {
         })
     }
 
-    /// SPEC §2: width ≤ max aperture, then midpoint within reach, then each approach in turn.
-    pub fn check(&self, pair: &GraspPair) -> Result<Verdict, PlanError> {
-        let untried = |rejection| Verdict {
+    /// science §2.5: width ≤ max aperture, then midpoint within reach, then each approach in turn.
+    pub fn check(&self, pair: &GraspPair) -> Result<PairFeasibility, PlanError> {
+        let untried = |rejection| PairFeasibility {
             top_down: ApproachOutcome::NotChecked,
             side: ApproachOutcome::NotChecked,
             rejection: Some(rejection),
@@ -212,7 +214,7 @@ impl<R: Reach> Feasibility<R> {
         } else {
             Some(Rejection::NoIk)
         };
-        Ok(Verdict {
+        Ok(PairFeasibility {
             top_down,
             side,
             rejection,
@@ -243,8 +245,8 @@ impl<R: Reach> Feasibility<R> {
         Ok(ApproachOutcome::Clear)
     }
 
-    /// Verdicts for all pairs, in order.
-    pub fn check_all(&self, pairs: &[GraspPair]) -> Result<Vec<Verdict>, PlanError> {
+    /// The answers for all pairs, in order.
+    pub fn check_all(&self, pairs: &[GraspPair]) -> Result<Vec<PairFeasibility>, PlanError> {
         pairs.iter().map(|p| self.check(p)).collect()
     }
 

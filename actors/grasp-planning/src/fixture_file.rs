@@ -1,4 +1,4 @@
-//! The fixture file: a stored pair set of exactly the paper's size (SPEC §2), as JSON.
+//! The fixture file: a stored pair set of exactly the paper's size (science §2.7), as JSON.
 //!
 //! ```
 //! use nalgebra::Point3;
@@ -16,6 +16,7 @@ use std::collections::HashSet;
 use std::f64::consts::PI;
 use std::path::Path;
 
+use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 use temper_protocol::s0_world::ObjectKind;
 
@@ -65,7 +66,7 @@ impl PairFixture {
             if !seen.insert(pair.key()) {
                 return Err(FixtureError::BadPair {
                     index,
-                    why: "the same pair appears twice".into(),
+                    why: PairDefect::Duplicate,
                 });
             }
         }
@@ -104,35 +105,77 @@ impl PairFixture {
     }
 }
 
-fn check_pair(pair: &GraspPair) -> Result<(), String> {
+/// What is wrong with one stored pair.
+#[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
+pub enum PairDefect {
+    /// A coordinate, the width or φ is NaN or infinite.
+    #[error("a coordinate, the width or φ is not finite: {0:?}")]
+    NonFinite(GraspPair),
+    /// φ lies outside [0, π).
+    #[error("φ = {0} is outside [0, π)")]
+    PhiOutOfRange(f64),
+    /// The stored width is not ‖p1 − p2‖ (or that is zero).
+    #[error("width {stored} ≠ ‖p1 − p2‖ = {points}")]
+    Width {
+        /// The stored width, m.
+        stored: f64,
+        /// ‖p1 − p2‖, m.
+        points: f64,
+    },
+    /// The stored midpoint is not (p1 + p2)/2.
+    #[error("midpoint {stored:?} ≠ (p1 + p2)/2 = {points:?}")]
+    Midpoint {
+        /// The stored midpoint.
+        stored: Point3<f64>,
+        /// (p1 + p2)/2.
+        points: Point3<f64>,
+    },
+    /// The stored φ is not the direction p1 → p2.
+    #[error("φ = {stored} ≠ atan2(p2 − p1) wrapped = {points}")]
+    Phi {
+        /// The stored φ, rad.
+        stored: f64,
+        /// atan2(p2 − p1) wrapped to [0, π), rad.
+        points: f64,
+    },
+    /// An earlier pair of the file is the same pair.
+    #[error("the same pair appears twice")]
+    Duplicate,
+}
+
+fn check_pair(pair: &GraspPair) -> Result<(), PairDefect> {
     let numbers = [pair.p1, pair.p2, pair.midpoint]
         .iter()
         .flat_map(|p| [p.x, p.y, p.z])
         .chain([pair.width, pair.phi])
         .collect::<Vec<_>>();
     if numbers.iter().any(|v| !v.is_finite()) {
-        return Err(format!(
-            "a coordinate, the width or φ is not finite: {pair:?}"
-        ));
+        return Err(PairDefect::NonFinite(*pair));
     }
     if !(0.0..PI).contains(&pair.phi) {
-        return Err(format!("φ = {} is outside [0, π)", pair.phi));
+        return Err(PairDefect::PhiOutOfRange(pair.phi));
     }
     let width = (pair.p2 - pair.p1).norm();
     if width <= 0.0 || (pair.width - width).abs() > DERIVED_TOLERANCE {
-        return Err(format!("width {} ≠ ‖p1 − p2‖ = {width}", pair.width));
+        return Err(PairDefect::Width {
+            stored: pair.width,
+            points: width,
+        });
     }
     let mid = nalgebra::center(&pair.p1, &pair.p2);
     if (pair.midpoint - mid).norm() > DERIVED_TOLERANCE {
-        return Err(format!(
-            "midpoint {:?} ≠ (p1 + p2)/2 = {mid:?}",
-            pair.midpoint
-        ));
+        return Err(PairDefect::Midpoint {
+            stored: pair.midpoint,
+            points: mid,
+        });
     }
     let phi = orientation(&pair.p1, &pair.p2);
     let off = (pair.phi - phi).abs();
     if off.min(PI - off) > DERIVED_TOLERANCE {
-        return Err(format!("φ = {} ≠ atan2(p2 − p1) wrapped = {phi}", pair.phi));
+        return Err(PairDefect::Phi {
+            stored: pair.phi,
+            points: phi,
+        });
     }
     Ok(())
 }
@@ -141,7 +184,6 @@ fn check_pair(pair: &GraspPair) -> Result<(), String> {
 mod tests {
     use super::*;
     use crate::Reference;
-    use nalgebra::Point3;
 
     fn fixture() -> PairFixture {
         let a = GraspPair::new(
@@ -215,14 +257,28 @@ mod tests {
         f.pairs[0].phi = PI;
         assert!(matches!(
             f.validate(),
-            Err(FixtureError::BadPair { index: 0, .. })
+            Err(FixtureError::BadPair {
+                index: 0,
+                why: PairDefect::PhiOutOfRange(_)
+            })
         ));
         let mut f = fixture();
         f.pairs[1] = f.pairs[0];
-        assert!(matches!(
-            f.validate(),
-            Err(FixtureError::BadPair { index: 1, .. })
-        ));
+        let e = f.validate().unwrap_err();
+        assert!(
+            matches!(
+                e,
+                FixtureError::BadPair {
+                    index: 1,
+                    why: PairDefect::Duplicate
+                }
+            ),
+            "{e}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "fixture pair 1 is invalid: the same pair appears twice"
+        );
         // JSON has no NaN: serde_json writes null, which the loader refuses as a type error.
         let text = fixture().to_json().unwrap().replacen("0.275", "null", 1);
         assert!(matches!(

@@ -11,6 +11,53 @@ use temper_protocol::s0_world::ObjectKind;
 
 use crate::{FixtureError, PairFixture};
 
+/// Why an object's stored pairs cannot be served. Each names the file and the problem first
+/// and the folder last, so a cut at a reason's capacity loses the least useful part.
+#[derive(Debug, thiserror::Error)]
+pub enum FixtureSourceError {
+    /// The file cannot be read, or is no valid fixture.
+    #[error("fixture {name}: {} (in {})", unreadable(.error), .dir.display())]
+    Unreadable {
+        /// The file's name.
+        name: String,
+        /// The folder it was read from.
+        dir: PathBuf,
+        /// Why (boxed: a fixture error is large, and this path is cold).
+        error: Box<FixtureError>,
+    },
+    /// The file holds another object's pairs.
+    #[error("fixture {name}: holds the pairs of {}, not {} (in {})", .holds.name(), .wanted.name(), .dir.display())]
+    OtherObject {
+        /// The file's name.
+        name: String,
+        /// The folder it was read from.
+        dir: PathBuf,
+        /// The object it holds.
+        holds: ObjectKind,
+        /// The object asked for.
+        wanted: ObjectKind,
+    },
+    /// The file holds no pairs.
+    #[error("fixture {name}: holds no pairs (in {})", .dir.display())]
+    Empty {
+        /// The file's name.
+        name: String,
+        /// The folder it was read from.
+        dir: PathBuf,
+    },
+    /// A loaded fixture went missing from the cache (not expected).
+    #[error("fixture cache lost its entry")]
+    CacheLost,
+}
+
+/// A fixture error as a reason: an I/O error without the path (the reason names the file).
+fn unreadable(e: &FixtureError) -> String {
+    match e {
+        FixtureError::Io { source, .. } => source.to_string(),
+        other => other.to_string(),
+    }
+}
+
 /// The file name of `kind`'s fixture: `<object>.pairs.json`.
 pub fn fixture_file_name(kind: ObjectKind) -> String {
     format!("{}.pairs.json", kind.name())
@@ -41,8 +88,8 @@ impl FixtureSource {
         &self.dir
     }
 
-    /// `kind`'s fixture, or a short reason naming the file and what is wrong with it.
-    pub fn pairs(&mut self, kind: ObjectKind) -> Result<&PairFixture, String> {
+    /// `kind`'s fixture, or why not, naming the file and what is wrong with it.
+    pub fn pairs(&mut self, kind: ObjectKind) -> Result<&PairFixture, FixtureSourceError> {
         let slot = match kind {
             ObjectKind::Cube => 0,
             ObjectKind::Pin => 1,
@@ -61,22 +108,21 @@ impl FixtureSource {
         // Set just above when it was empty.
         self.loaded[slot]
             .as_ref()
-            .ok_or_else(|| "fixture cache lost its entry".to_string())
+            .ok_or(FixtureSourceError::CacheLost)
     }
 }
 
-/// Reads and checks one fixture; the reason puts the file name and the problem first and the
-/// folder last, so a cut at the reason's capacity loses the least useful part.
-fn load(dir: &Path, kind: ObjectKind) -> Result<PairFixture, String> {
+/// Reads and checks one fixture.
+fn load(dir: &Path, kind: ObjectKind) -> Result<PairFixture, FixtureSourceError> {
     let name = fixture_file_name(kind);
     let path = dir.join(&name);
-    let reason = |problem: String| format!("fixture {name}: {problem} (in {})", dir.display());
-    let fixture = PairFixture::load(&path).map_err(|e| {
-        tracing::warn!("cannot load fixture {}: {e}", path.display());
-        reason(match e {
-            FixtureError::Io { source, .. } => source.to_string(),
-            other => other.to_string(),
-        })
+    let fixture = PairFixture::load(&path).map_err(|error| {
+        tracing::warn!("cannot load fixture {}: {error}", path.display());
+        FixtureSourceError::Unreadable {
+            name: name.clone(),
+            dir: dir.to_path_buf(),
+            error: Box::new(error),
+        }
     })?;
     if fixture.object != kind {
         tracing::warn!(
@@ -84,14 +130,18 @@ fn load(dir: &Path, kind: ObjectKind) -> Result<PairFixture, String> {
             path.display(),
             fixture.object.name()
         );
-        return Err(reason(format!(
-            "holds the pairs of {}, not {}",
-            fixture.object.name(),
-            kind.name()
-        )));
+        return Err(FixtureSourceError::OtherObject {
+            name,
+            dir: dir.to_path_buf(),
+            holds: fixture.object,
+            wanted: kind,
+        });
     }
     if fixture.pairs.is_empty() {
-        return Err(reason("holds no pairs".into()));
+        return Err(FixtureSourceError::Empty {
+            name,
+            dir: dir.to_path_buf(),
+        });
     }
     Ok(fixture)
 }
@@ -145,12 +195,12 @@ pub(crate) mod tests {
     fn missing_corrupt_and_mislabelled_files_are_named() {
         let dir = temp_dir("bad");
         let mut source = FixtureSource::new(&dir);
-        let e = source.pairs(ObjectKind::Cube).unwrap_err();
+        let e = source.pairs(ObjectKind::Cube).unwrap_err().to_string();
         assert!(e.starts_with("fixture cube.pairs.json: "), "{e}");
         assert!(e.contains("No such file"), "{e}");
 
         std::fs::write(dir.join("ball.pairs.json"), "{ not json").unwrap();
-        let e = source.pairs(ObjectKind::Ball).unwrap_err();
+        let e = source.pairs(ObjectKind::Ball).unwrap_err().to_string();
         assert!(
             e.starts_with("fixture ball.pairs.json: fixture JSON"),
             "{e}"
@@ -160,7 +210,22 @@ pub(crate) mod tests {
             .save(&dir.join("pin.pairs.json"))
             .unwrap();
         let e = source.pairs(ObjectKind::Pin).unwrap_err();
-        assert!(e.contains("holds the pairs of cube, not pin"), "{e}");
+        assert!(
+            matches!(
+                e,
+                FixtureSourceError::OtherObject {
+                    holds: ObjectKind::Cube,
+                    wanted: ObjectKind::Pin,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        let e = e.to_string();
+        assert!(
+            e.starts_with("fixture pin.pairs.json: holds the pairs of cube, not pin (in "),
+            "{e}"
+        );
 
         // A file that failed is read again: fixing it on disk is enough.
         fixture(ObjectKind::Ball, 3)

@@ -1,4 +1,4 @@
-//! SPEC §2: the paper-reproduction experiments use fixture pair sets of exactly 84 (cube),
+//! science §2.7: the paper-reproduction experiments use fixture pair sets of exactly 84 (cube),
 //! 116 (pin) and 92 (ball) feasible pairs. The pipeline's feasible pairs are thinned or topped up
 //! to that count, deterministically; [`crate::PairFixture`] stores the result.
 
@@ -9,7 +9,7 @@ use temper_protocol::s0_world::ObjectKind;
 
 use crate::{Feasibility, GraspPair, Observation, PairConfig, PlanError, Reach, generate_pairs};
 
-/// SPEC §2: the feasible pair counts the paper reports per object.
+/// science §2.7: the feasible pair counts the paper reports per object.
 pub fn paper_pair_count(kind: ObjectKind) -> usize {
     match kind {
         ObjectKind::Cube => 84,
@@ -57,7 +57,7 @@ pub enum FixtureError {
         /// Its index in the file.
         index: usize,
         /// What is wrong with it.
-        why: String,
+        why: crate::fixture_file::PairDefect,
     },
     /// The file is not valid fixture JSON.
     #[error("fixture JSON: {0}")]
@@ -73,8 +73,9 @@ pub enum FixtureError {
     },
 }
 
-/// How topping-up relaxes Algorithm 1 (SPEC §2 \[I\]): step k widens δ_θ by ⌈k/2⌉·`theta_step_deg`
-/// and δ_z by ⌊k/2⌋·`z_step_m`, so the steps alternate between the two tolerances.
+/// How topping-up relaxes Algorithm 1 (science §2.7 \[I\]): step k widens δ_θ by
+/// ⌈k/2⌉·`theta_step_deg` and δ_z by ⌊k/2⌋·`z_step_m`, so the steps alternate between the two
+/// tolerances.
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct TopUpConfig {

@@ -1,14 +1,16 @@
 //! temper-grasp-planning: S0's candidate grasp pairs (Algorithm 1), the feasibility filter, and
-//! the fixed-size fixture pair sets of the paper-reproduction experiments (SPEC §2).
+//! the fixed-size fixture pair sets of the paper-reproduction experiments (science §2.7).
 //!
-//! A pure library: an [`Observation`] (the edge cloud H and centroid μ from perception, in the
-//! table frame, plus the table→world isometry) goes in; [`GraspPair`]s, [`Verdict`]s and tool
-//! poses come out.
+//! The planning is pure: an [`Observation`] (the edge cloud H and centroid μ from perception,
+//! in the table frame, plus the table→world isometry) goes in; [`GraspPair`]s, their
+//! [`PairFeasibility`] and tool poses come out. [`run`] is the actor shell around it (see "The
+//! actor" below).
 //!
 //! - [`generate_pairs`]: Algorithm 1 over the cross-sections at z_max, z_min and μ_z.
 //! - [`Feasibility`]: width ≤ [`GRIPPER`]`.max_aperture_m`, midpoint within reach of the base,
-//!   IK for at least one approach ([`Reach`]; [`SphereReach`] stands in until the Cyton IK is
-//!   plugged in), fingers clear of the table and the object (parry, in `parry_glue.rs`).
+//!   IK for at least one approach ([`Reach`]: [`CytonReach`] asks the Cyton Veta's IK of
+//!   `temper_kinematics::cyton`; [`SphereReach`] is a geometric stand-in for tests), fingers
+//!   clear of the table and the object (`collision_scene.rs`, over `temper-geometry`).
 //! - [`fit_to_count`], [`thin_evenly`], [`PairFixture`]: exactly 84 / 116 / 92 pairs, stored as JSON.
 //!
 //! # The actor
@@ -48,7 +50,7 @@
 //! [`FeasibilityConfig::table_clearance_m`] (default 1 mm) of the table top collides with it.
 //! Palm and wrist are not modelled.
 //!
-//! # Readings of SPEC §2 taken here
+//! # Readings of science §2.3, §2.5 taken here
 //!
 //! - An approach is usable only if it passes IK **and** both collision tests; a pair is feasible
 //!   if some approach is usable. A rejected pair is named by the furthest check any approach
@@ -64,6 +66,7 @@
 
 mod actor;
 mod algorithm1;
+mod collision_scene;
 mod config;
 mod error;
 mod feasibility;
@@ -76,14 +79,13 @@ mod observation;
 mod pair;
 mod pairs_reply;
 mod pairs_service;
-mod parry_glue;
 mod reach;
 mod tool_pose;
 
 pub use actor::{run, serve_pairs};
 pub use config::{Config, LiveConfig};
-pub use fixture_source::{FixtureSource, fixture_file_name};
-pub use live_plan::{LivePlan, plan_live};
+pub use fixture_source::{FixtureSource, FixtureSourceError, fixture_file_name};
+pub use live_plan::{LivePlan, LivePlanError, plan_live};
 pub use live_scene::{EdgeCloud, LiveScene};
 pub use pairs_reply::{failed, pair_to_wire, planned};
 pub use pairs_service::{MAX_PENDING, PairsService};
@@ -91,9 +93,9 @@ pub use pairs_service::{MAX_PENDING, PairsService};
 pub use algorithm1::{PairConfig, cross_section, generate_pairs, reference_heights};
 pub use error::PlanError;
 pub use feasibility::{
-    ApproachOutcome, Feasibility, FeasibilityConfig, ObjectModel, Rejection, Verdict,
+    ApproachOutcome, Feasibility, FeasibilityConfig, ObjectModel, PairFeasibility, Rejection,
 };
-pub use fixture_file::PairFixture;
+pub use fixture_file::{PairDefect, PairFixture};
 pub use fixtures::{
     Adjustment, FitReport, FixtureError, TopUpConfig, fit_to_count, paper_pair_count, relaxed,
     sort_canonical, thin_evenly,

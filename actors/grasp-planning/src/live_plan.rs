@@ -1,5 +1,5 @@
 //! The live pair source: Algorithm 1 and the feasibility filter on the first object that stands
-//! on the table in one perceived frame (SPEC §2), the pairs mapped into the world frame.
+//! on the table in one perceived frame (science §2.7), the pairs mapped into the world frame.
 //!
 //! The plan is the one `temper fixtures` makes (orchestrator `fixtures.rs`), minus the fit to
 //! the paper's counts: H and μ in perception's table frame, table → world = (camera → world of
@@ -15,7 +15,8 @@ use temper_protocol::s0_world::GRIPPER;
 use crate::config::LiveConfig;
 use crate::live_scene::EdgeCloud;
 use crate::{
-    CytonReach, Feasibility, GraspPair, ObjectModel, Observation, generate_pairs, sort_canonical,
+    CytonReach, Feasibility, GraspPair, ObjectModel, Observation, PlanError, generate_pairs,
+    sort_canonical,
 };
 
 /// What a live plan found, for the log.
@@ -31,67 +32,148 @@ pub struct LivePlan {
     pub object: usize,
 }
 
-/// Plans on `cloud` and `percept` (the same frame); a failure is a short reason naming the
-/// frame and the problem.
+/// Why a live plan found no pairs; every variant names the frame (its sequence number).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LivePlanError {
+    /// Perception could not perceive the frame.
+    #[error("perception failed on frame {seq}: {reason}")]
+    PerceptionFailed {
+        /// The frame.
+        seq: u64,
+        /// Perception's reason.
+        reason: String,
+    },
+    /// The percept's outcome is no [`PerceptOutcome`].
+    #[error("percept of frame {seq} has unknown outcome {outcome}")]
+    UnknownOutcome {
+        /// The frame.
+        seq: u64,
+        /// The wire value.
+        outcome: u32,
+    },
+    /// The percept claims more objects than it can carry.
+    #[error("percept of frame {seq} claims {count} objects (> {MAX_OBJECTS})")]
+    TooManyObjects {
+        /// The frame.
+        seq: u64,
+        /// The claimed count.
+        count: usize,
+    },
+    /// The edge cloud and the percept's edge counts disagree.
+    #[error("edge cloud of frame {seq} has {points} points, its percept counts {carried}")]
+    EdgeCount {
+        /// The frame.
+        seq: u64,
+        /// Points in the edge cloud.
+        points: usize,
+        /// The sum of the percept's per-object edge counts.
+        carried: usize,
+    },
+    /// No perceived object stands on the table.
+    #[error("no object on the table in frame {seq} ({count} seen)")]
+    NothingOnTable {
+        /// The frame.
+        seq: u64,
+        /// Objects perceived.
+        count: usize,
+    },
+    /// The percept's camera → table transform is not a rigid pose.
+    #[error("percept of frame {seq}: camera → table is not a rigid pose")]
+    CameraToTable {
+        /// The frame.
+        seq: u64,
+    },
+    /// The frame's camera pose is not a rigid pose.
+    #[error("frame {seq}: the camera pose is not a rigid pose")]
+    CameraPose {
+        /// The frame.
+        seq: u64,
+    },
+    /// Algorithm 1 or the feasibility filter refused the observation.
+    #[error("frame {seq}: {error}")]
+    Plan {
+        /// The frame.
+        seq: u64,
+        /// Why.
+        error: PlanError,
+    },
+    /// Algorithm 1 found no pair.
+    #[error("frame {seq}: Algorithm 1 found no pair on |H| = {edges}")]
+    NoPair {
+        /// The frame.
+        seq: u64,
+        /// |H|.
+        edges: usize,
+    },
+    /// No generated pair passed the feasibility filter.
+    #[error("frame {seq}: none of {generated} pairs is feasible (|H| = {edges})")]
+    NoneFeasible {
+        /// The frame.
+        seq: u64,
+        /// Pairs Algorithm 1 generated.
+        generated: usize,
+        /// |H|.
+        edges: usize,
+    },
+}
+
+/// Plans on `cloud` and `percept` (the same frame); a failure names the frame and the problem.
 pub fn plan_live(
     cloud: &EdgeCloud,
     percept: &ScenePercept,
     cfg: &LiveConfig,
-) -> Result<LivePlan, String> {
+) -> Result<LivePlan, LivePlanError> {
     let seq = percept.header.seq;
     match PerceptOutcome::from_wire(percept.outcome) {
         Some(PerceptOutcome::Seen) => {}
         Some(PerceptOutcome::Failed) => {
-            return Err(format!(
-                "perception failed on frame {seq}: {}",
-                percept.reason.as_str()
-            ));
+            return Err(LivePlanError::PerceptionFailed {
+                seq,
+                reason: percept.reason.as_str().to_string(),
+            });
         }
         None => {
-            return Err(format!(
-                "percept of frame {seq} has unknown outcome {}",
-                percept.outcome
-            ));
+            return Err(LivePlanError::UnknownOutcome {
+                seq,
+                outcome: percept.outcome,
+            });
         }
     }
     let count = percept.count as usize;
     if count > MAX_OBJECTS {
-        return Err(format!(
-            "percept of frame {seq} claims {count} objects (> {MAX_OBJECTS})"
-        ));
+        return Err(LivePlanError::TooManyObjects { seq, count });
     }
     let objects = &percept.objects[..count];
     let carried: usize = objects.iter().map(|o| o.edges as usize).sum();
     if carried != cloud.points.len() {
-        return Err(format!(
-            "edge cloud of frame {seq} has {} points, its percept counts {carried}",
-            cloud.points.len()
-        ));
+        return Err(LivePlanError::EdgeCount {
+            seq,
+            points: cloud.points.len(),
+            carried,
+        });
     }
     let Some(index) = objects.iter().position(|o| o.min[2] <= cfg.on_table_max_m) else {
-        return Err(format!(
-            "no object on the table in frame {seq} ({count} seen)"
-        ));
+        return Err(LivePlanError::NothingOnTable { seq, count });
     };
     let start: usize = objects[..index].iter().map(|o| o.edges as usize).sum();
     let edges = &cloud.points[start..start + objects[index].edges as usize];
-    let camera_to_table = pose_from_wire(percept.camera_to_table)
-        .ok_or_else(|| format!("percept of frame {seq}: camera → table is not a rigid pose"))?;
-    let camera_to_world = pose_from_wire(cloud.frame.camera_pose)
-        .ok_or_else(|| format!("frame {seq}: the camera pose is not a rigid pose"))?;
+    let camera_to_table =
+        pose_from_wire(percept.camera_to_table).ok_or(LivePlanError::CameraToTable { seq })?;
+    let camera_to_world =
+        pose_from_wire(cloud.frame.camera_pose).ok_or(LivePlanError::CameraPose { seq })?;
     let table_to_world: Isometry3<f64> = camera_to_world * camera_to_table.inverse();
     let obs = Observation {
         edges,
         centroid: objects[index].centroid.into(),
         table_to_world,
     };
-    let plan_err = |e: crate::PlanError| format!("frame {seq}: {e}");
+    let plan_err = |error: PlanError| LivePlanError::Plan { seq, error };
     let generated = generate_pairs(&obs, &cfg.pairs).map_err(plan_err)?;
     if generated.is_empty() {
-        return Err(format!(
-            "frame {seq}: Algorithm 1 found no pair on |H| = {}",
-            edges.len()
-        ));
+        return Err(LivePlanError::NoPair {
+            seq,
+            edges: edges.len(),
+        });
     }
     let feasibility = Feasibility::new(
         &obs,
@@ -103,11 +185,11 @@ pub fn plan_live(
     .map_err(plan_err)?;
     let feasible = feasibility.feasible_pairs(&generated).map_err(plan_err)?;
     if feasible.is_empty() {
-        return Err(format!(
-            "frame {seq}: none of {} pairs is feasible (|H| = {})",
-            generated.len(),
-            edges.len()
-        ));
+        return Err(LivePlanError::NoneFeasible {
+            seq,
+            generated: generated.len(),
+            edges: edges.len(),
+        });
     }
     let mut pairs: Vec<GraspPair> = feasible
         .iter()
@@ -203,13 +285,18 @@ mod tests {
         assert_eq!(plan.object, 1);
 
         let e = plan_live(&cloud, &percept(9, 1, &objects[..1]), &cfg).unwrap_err();
-        assert!(e.contains("has 880 points, its percept counts 440"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("has 880 points, its percept counts 440"),
+            "{e}"
+        );
         let held = EdgeCloud {
             frame: frame(9, 1),
             points: lifted.clone(),
         };
         let e = plan_live(&held, &percept(9, 1, &objects[..1]), &cfg).unwrap_err();
-        assert_eq!(e, "no object on the table in frame 9 (1 seen)");
+        assert_eq!(e, LivePlanError::NothingOnTable { seq: 9, count: 1 });
+        assert_eq!(e.to_string(), "no object on the table in frame 9 (1 seen)");
 
         let mut failed = percept(9, 1, &[]);
         failed.outcome = PerceptOutcome::Failed as u32;
@@ -219,18 +306,20 @@ mod tests {
             points: Vec::new(),
         };
         let e = plan_live(&empty, &failed, &cfg).unwrap_err();
-        assert_eq!(e, "perception failed on frame 9: no table");
+        assert_eq!(e.to_string(), "perception failed on frame 9: no table");
         failed.outcome = 7;
         assert!(
             plan_live(&empty, &failed, &cfg)
                 .unwrap_err()
+                .to_string()
                 .contains("unknown outcome 7")
         );
 
         let mut bad_pose = percept(9, 1, &objects);
         bad_pose.camera_to_table[6] = 3.0;
         let e = plan_live(&cloud, &bad_pose, &cfg).unwrap_err();
-        assert!(e.contains("not a rigid pose"), "{e}");
+        assert_eq!(e, LivePlanError::CameraToTable { seq: 9 });
+        assert!(e.to_string().contains("not a rigid pose"), "{e}");
     }
 
     #[test]
@@ -246,6 +335,10 @@ mod tests {
             &LiveConfig::default(),
         )
         .unwrap_err();
-        assert!(e.starts_with("frame 2: none of "), "{e}");
+        assert!(
+            matches!(e, LivePlanError::NoneFeasible { seq: 2, .. }),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("frame 2: none of "), "{e}");
     }
 }

@@ -1,4 +1,4 @@
-//! The planner's input: one object as perception sees it (SPEC §1 output: μ and H).
+//! The planner's input: one object as perception sees it (science §1.4, §1.5: μ and H).
 
 use nalgebra::{Isometry3, Point3};
 

@@ -1,11 +1,11 @@
-//! A grasp pair ρ = [p1, p2] and its orientation φ_ρ (SPEC §2).
+//! A grasp pair ρ = [p1, p2] and its orientation φ_ρ (science §2.4).
 
 use std::f64::consts::PI;
 
 use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
-/// Which of Algorithm 1's three reference heights produced a pair (SPEC §2).
+/// Which of Algorithm 1's three reference heights produced a pair (science §2.2).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Reference {
@@ -38,7 +38,7 @@ pub struct GraspPair {
     pub midpoint: Point3<f64>,
     /// ‖p1 − p2‖, m.
     pub width: f64,
-    /// φ_ρ = atan2(p2_y − p1_y, p2_x − p1_x) wrapped to [0, π), rad (SPEC §2).
+    /// φ_ρ = atan2(p2_y − p1_y, p2_x − p1_x) wrapped to [0, π), rad (science §2.4).
     pub phi: f64,
     /// The reference height whose cross-section produced the pair.
     pub reference: Reference,
@@ -76,7 +76,7 @@ impl GraspPair {
     }
 }
 
-/// SPEC §2: φ_ρ = atan2(p2_y − p1_y, p2_x − p1_x) wrapped to [0, π) (an unordered pair's
+/// science §2.4: φ_ρ = atan2(p2_y − p1_y, p2_x − p1_x) wrapped to [0, π) (an unordered pair's
 /// closing line has no sign).
 pub fn orientation(p1: &Point3<f64>, p2: &Point3<f64>) -> f64 {
     wrap_half_turn((p2.y - p1.y).atan2(p2.x - p1.x))

@@ -43,7 +43,7 @@ impl PairsService {
         Self {
             fixtures: FixtureSource::new(&cfg.fixtures_dir),
             live: cfg.live.clone(),
-            reply_timeout: Duration::from_secs_f64(cfg.reply_timeout_s),
+            reply_timeout: cfg.reply_timeout_s.duration(),
             scene: LiveScene::new(),
             pending: Vec::with_capacity(MAX_PENDING),
         }
@@ -134,7 +134,7 @@ impl PairsService {
                 );
                 planned(header, &fixture.pairs)
             }
-            Err(why) => refuse(header, &why),
+            Err(why) => refuse(header, &why.to_string()),
         }
     }
 
@@ -156,7 +156,7 @@ impl PairsService {
                 );
                 planned(p.header, &plan.pairs)
             }
-            Err(why) => refuse(p.header, &why),
+            Err(why) => refuse(p.header, &why.to_string()),
         }
     }
 
@@ -204,7 +204,7 @@ mod tests {
     fn service(dir: &std::path::Path) -> PairsService {
         PairsService::new(&Config {
             fixtures_dir: dir.to_path_buf(),
-            reply_timeout_s: 1.0,
+            reply_timeout_s: temper_protocol::Seconds::lit(1.0),
             ..Config::default()
         })
     }

@@ -1,6 +1,6 @@
-//! Whether the arm can put its tool at a pose: the inverse-kinematics question of SPEC §2's
+//! Whether the arm can put its tool at a pose: the inverse-kinematics question of science §2.5's
 //! feasibility filter, behind a trait: [`CytonReach`] asks the Cyton Veta's inverse
-//! kinematics (`temper_protocol::cyton`), [`SphereReach`] is a geometric stand-in for tests.
+//! kinematics (`temper_kinematics::cyton`), [`SphereReach`] is a geometric stand-in for tests.
 
 use nalgebra::Isometry3;
 
@@ -24,7 +24,7 @@ pub struct SphereReach {
 }
 
 impl Default for SphereReach {
-    /// SPEC §2/§5: the Cyton's "about 45 cm".
+    /// science §2.5/§5.1: the Cyton's "about 45 cm".
     fn default() -> Self {
         Self { radius: 0.45 }
     }
@@ -36,13 +36,13 @@ impl Reach for SphereReach {
     }
 }
 
-/// The Cyton Veta's damped-least-squares IK (SPEC §5 joint limits) decides.
+/// The Cyton Veta's damped-least-squares IK (science §5.2, joint limits §5.1) decides.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct CytonReach;
 
 impl Reach for CytonReach {
     fn reachable(&self, tool_pose: &Isometry3<f64>) -> bool {
-        temper_protocol::cyton::reachable(tool_pose)
+        temper_kinematics::cyton::reachable(tool_pose)
     }
 }
 

@@ -1,4 +1,4 @@
-//! The tool pose for a grasp pair and an approach ω (SPEC §3: top-down or side), the one
+//! The tool pose for a grasp pair and an approach ω (science §3.1: top-down or side), the one
 //! convention shared by the feasibility filter and the arm driver (see the crate docs).
 
 use nalgebra::{Isometry3, Point3, Translation3};

@@ -16,7 +16,7 @@ use temper_protocol::s0_trial::{
     PairsOutcome,
 };
 use temper_protocol::s0_world::ObjectKind;
-use temper_protocol::{Header, Reason};
+use temper_protocol::{Header, Reason, Seconds};
 use temper_runtime::channel::Role;
 use temper_runtime::shutdown::Shutdown;
 use temper_runtime::slice_channel::{EDGES_PATH, SliceSender};
@@ -99,8 +99,8 @@ fn fixture_and_live_requests_are_answered_over_iceoryx2() {
             let (args, stop) = (args.clone(), stop.clone());
             let cfg = Config {
                 fixtures_dir: dir.clone(),
-                connect_timeout_s: 10.0,
-                reply_timeout_s: 1.0,
+                connect_timeout_s: Seconds::lit(10.0),
+                reply_timeout_s: Seconds::lit(1.0),
                 ..Config::default()
             };
             std::thread::spawn(move || {

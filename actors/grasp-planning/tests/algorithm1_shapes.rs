@@ -1,4 +1,4 @@
-//! Algorithm 1 (SPEC §2) on shapes with known answers.
+//! Algorithm 1 (science §2.2–§2.4) on shapes with known answers.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! SPEC §2's feasibility filter on shapes with known answers.
+//! science §2.5's feasibility filter on shapes with known answers.
 
 mod common;
 

@@ -1,4 +1,4 @@
-//! Fitting feasible pair sets to the paper's exact counts (SPEC §2) and storing them.
+//! Fitting feasible pair sets to the paper's exact counts (science §2.7) and storing them.
 
 mod common;
 

@@ -16,6 +16,14 @@ pub enum BackendKind {
     Dynamixel,
 }
 
+/// Bit 10 of a Dynamixel present-load value is the direction; the low 10 bits the magnitude.
+const LOAD_MAGNITUDE_MASK: u16 = 1023;
+
+/// The magnitude of a Dynamixel present-load value (0–1023 CCW, 1024–2047 CW; science §4.1).
+pub fn load_magnitude(load: u16) -> u16 {
+    load & LOAD_MAGNITUDE_MASK
+}
+
 /// Present position and load of both finger servos, and the device's clock.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
 pub struct FingerReadings {
@@ -106,4 +114,16 @@ pub trait GripperBackend {
 
     /// Tags the following bus traffic with the trace id of the command being served.
     fn set_trace(&mut self, _trace_id: u64) {}
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_load_is_its_magnitude_in_either_direction() {
+        assert_eq!(load_magnitude(2047), 1023);
+        assert_eq!(load_magnitude(1024), 0);
+        assert_eq!(load_magnitude(140), 140);
+    }
 }

@@ -1,9 +1,9 @@
-//! The gripper driver's configuration, with the SPEC defaults in one place.
+//! The gripper driver's configuration, with the defaults of science §4.1 and §5.3 in one place.
 
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
-
+use temper_protocol::Seconds;
 use temper_servo_bus::{BusConfig, BusConfigError};
 
 use crate::{BackendKind, FingerCalibration, Fingers, STEP_COUNTS, STEPS};
@@ -29,8 +29,8 @@ pub struct Config {
     /// Which backend drives the servos (`"sim"` or `"dynamixel"`).
     pub backend: BackendKind,
     /// The Dynamixel bus (`backend = "dynamixel"`): port, baud, protocol, addresses, timeout,
-    /// retries. Defaults: S1's MX-28 bus (SPEC §4). Ids: `servo_ids` (two-finger), servo 7
-    /// (Cyton, SPEC §5).
+    /// retries. Defaults: S1's MX-28 bus (science §4.1). Ids: `servo_ids` (two-finger), servo 7
+    /// (Cyton, science §5.3).
     pub dynamixel: BusConfig,
     /// Calibration of finger 1 (the nail finger) and finger 2 (S1 Table II).
     pub fingers: [FingerCalibration; 2],
@@ -39,9 +39,9 @@ pub struct Config {
     /// Counts per step (S1 Table I: 50).
     pub step_counts: u16,
     /// How long to wait for the bus's peer (the simulator) at start, s.
-    pub connect_timeout_s: f64,
+    pub connect_timeout_s: Seconds,
     /// How long to wait for each bus reply, s.
-    pub reply_timeout_s: f64,
+    pub reply_timeout_s: Seconds,
 }
 
 impl Default for Config {
@@ -53,8 +53,8 @@ impl Default for Config {
             fingers: [FingerCalibration::FINGER1, FingerCalibration::FINGER2],
             servo_ids: [1, 2],
             step_counts: STEP_COUNTS,
-            connect_timeout_s: 10.0,
-            reply_timeout_s: 10.0,
+            connect_timeout_s: Seconds::lit(10.0),
+            reply_timeout_s: Seconds::lit(10.0),
         }
     }
 }
@@ -90,22 +90,6 @@ pub enum ConfigError {
     /// The Dynamixel bus configuration is unusable.
     #[error(transparent)]
     Bus(#[from] BusConfigError),
-    /// A timeout that is not a positive finite number of seconds.
-    #[error("{name} must be a positive number of seconds, is {value}")]
-    Timeout {
-        /// The field.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
-}
-
-fn seconds(name: &'static str, value: f64) -> Result<Duration, ConfigError> {
-    if value.is_finite() && value > 0.0 && value < 1e9 {
-        Ok(Duration::from_secs_f64(value))
-    } else {
-        Err(ConfigError::Timeout { name, value })
-    }
 }
 
 impl Config {
@@ -133,8 +117,6 @@ impl Config {
         if self.servo_ids[0] == self.servo_ids[1] {
             return Err(ConfigError::SameServo(self.servo_ids[0]));
         }
-        self.connect_timeout()?;
-        self.reply_timeout()?;
         if self.backend == BackendKind::Dynamixel {
             self.dynamixel.validate()?;
         }
@@ -150,13 +132,13 @@ impl Config {
     }
 
     /// [`Config::connect_timeout_s`] as a duration.
-    pub fn connect_timeout(&self) -> Result<Duration, ConfigError> {
-        seconds("connect_timeout_s", self.connect_timeout_s)
+    pub fn connect_timeout(&self) -> Duration {
+        self.connect_timeout_s.duration()
     }
 
     /// [`Config::reply_timeout_s`] as a duration.
-    pub fn reply_timeout(&self) -> Result<Duration, ConfigError> {
-        seconds("reply_timeout_s", self.reply_timeout_s)
+    pub fn reply_timeout(&self) -> Duration {
+        self.reply_timeout_s.duration()
     }
 }
 
@@ -222,8 +204,36 @@ mod tests {
         c = Config::default();
         c.servo_ids = [5, 5];
         assert_eq!(c.validate(), Err(ConfigError::SameServo(5)));
-        c = Config::default();
-        c.reply_timeout_s = f64::NAN;
-        assert!(matches!(c.validate(), Err(ConfigError::Timeout { .. })));
+    }
+
+    #[test]
+    fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
+        for field in ["connect_timeout_s", "reply_timeout_s"] {
+            for (value, bound) in [
+                ("1e20", "beyond the bound of 1000000 s"),
+                ("0", "must be more than 0 s"),
+                ("-1", "must be more than 0 s"),
+            ] {
+                let json = format!(r#"{{"{field}":{value}}}"#);
+                let e = serde_json::from_str::<Config>(&json)
+                    .unwrap_err()
+                    .to_string();
+                assert!(e.contains(bound), "{json}: {e}");
+            }
+        }
+        let c: Config = serde_json::from_str(r#"{"reply_timeout_s":2.5}"#).expect("parses");
+        assert_eq!(c.reply_timeout(), Duration::from_millis(2500));
+        assert_eq!(c.connect_timeout(), Duration::from_secs(10));
+    }
+
+    #[test]
+    fn the_actor_refuses_a_bad_seconds_field_before_it_starts() {
+        let mut args = temper_runtime::ActorArgs::new("temper-unused-domain", "rig0");
+        args.config = Some(r#"{"connect_timeout_s":1e20}"#.into());
+        let e = format!("{:#}", crate::run(&args).unwrap_err());
+        assert!(
+            e.contains("`connect_timeout_s`") && e.contains("beyond the bound of 1000000 s"),
+            "{e}"
+        );
     }
 }

@@ -1,14 +1,14 @@
 //! The `dynamixel` backends: S1's two finger servos and the Cyton gripper's servo on a real
 //! Dynamixel bus (or the emulated one), through [`temper_servo_bus::BusClient`].
 //!
-//! Hard limits (the fingers' `[closed, open]`, the Cyton gripper's SPEC §5 limits) are set on
+//! Hard limits (the fingers' `[closed, open]`, the Cyton gripper's science §5.3 limits) are set on
 //! the client, which refuses a goal outside them before any byte goes on the bus. Torque is
 //! switched off on any bus fault and when the backend is dropped (shutdown); the next goal
 //! switches it on again.
 
 use std::time::Duration;
 
-use temper_protocol::cyton::{self, GRIPPER_LIMITS};
+use temper_kinematics::cyton::{self, GRIPPER_LIMITS};
 use temper_servo_bus::{BusClient, BusConfig, BusFault};
 
 use crate::{
@@ -152,7 +152,7 @@ impl GripperBackend for DynamixelFingers {
 }
 
 /// The Cyton gripper's servo ([`cyton::GRIPPER_SERVO_ID`]) on a Dynamixel bus, limited to
-/// SPEC §5's `[−1, 1]` rad.
+/// science §5.3's `[−1, 1]` rad.
 pub struct DynamixelCyton {
     servos: Servos,
 }

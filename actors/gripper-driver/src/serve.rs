@@ -28,15 +28,15 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             let backend = SimBackend::connect(
                 &actor,
                 cfg.servo_ids,
-                cfg.connect_timeout()?,
-                cfg.reply_timeout()?,
+                cfg.connect_timeout(),
+                cfg.reply_timeout(),
             )
             .context("connecting to the simulator's gripper bus")?;
             serve_two_finger(&actor, GripperService::new(cfg.fingers(), backend))
         }
         (GripperModel::Cyton, BackendKind::Sim) => {
             let backend =
-                SimCytonBackend::connect(&actor, cfg.connect_timeout()?, cfg.reply_timeout()?)
+                SimCytonBackend::connect(&actor, cfg.connect_timeout(), cfg.reply_timeout())
                     .context("connecting to the simulator's gripper bus")?;
             serve_cyton(&actor, CytonGripper::new(backend))
         }

@@ -10,8 +10,8 @@
 
 use std::time::Duration;
 
+use temper_kinematics::cyton;
 use temper_protocol::Header;
-use temper_protocol::cyton;
 use temper_protocol::servo::{
     GripperBusStateTopic, GripperBusWriteTopic, ServoBusState, ServoBusWrite,
 };
@@ -150,7 +150,7 @@ impl<L: BusLink> SimBackend<L> {
 }
 
 /// The simulator's servo bus with the Cyton gripper's one servo
-/// ([`temper_protocol::cyton::GRIPPER_SERVO_ID`]).
+/// ([`temper_kinematics::cyton::GRIPPER_SERVO_ID`]).
 pub struct SimCytonBackend<'a> {
     bus: SimBus<'a>,
     messages: Messages,

@@ -1,245 +1,220 @@
-//! The coin learner's configuration: SPEC §4 Table V defaults, and our \[I\] values.
+//! The learner process's `--config`: one JSON object tagged by `"kind"`, the coin learner's
+//! fields ([`crate::coin::config`]), the graspability learner's
+//! ([`crate::graspability::config`]) or the self-test's ([`crate::self_test::config`]) next to
+//! it.
 
-use std::time::Duration;
-
+use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
-use temper_protocol::control::Phase;
-use temper_protocol::seed::{self, Stream};
+use serde_json::Value;
 
-use crate::lease::LeaseTerms;
-use crate::qtable::Learning;
+use crate::coin::CoinLearnerConfig;
+use crate::graspability::GraspabilityConfig;
+use crate::self_test::SelfTestConfig;
 
-/// Longest run id accepted: every episode report carries it within the 1024-byte report limit.
+/// Longest run id accepted: every episode or trial report carries it within the 1024-byte
+/// report limit.
 pub const MAX_RUN_ID_LEN: usize = 256;
 
-/// A configuration value out of its range.
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("invalid coin learner configuration: {0}")]
-pub struct ConfigError(pub String);
-
-/// Configuration of one S1 coin learning run (JSON on `--config`).
+/// What one learner process runs (JSON `{"kind": "coin", …}` or `{"kind": "graspability", …}`).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
-#[serde(deny_unknown_fields, default)]
-pub struct CoinLearnerConfig {
-    /// The learning run's content-addressed id (set by the orchestrator).
-    pub run_id: String,
-    /// The run's seed; every random stream of the run derives from it.
-    pub run_seed: u64,
-    /// Training episodes (SPEC §4 Table V: 500).
-    pub episodes: u32,
-    /// Max epochs (finger actions) per episode (Table V: 50).
-    pub epochs: u32,
-    /// Learning rate α (Table V: 0.3).
-    pub alpha: f64,
-    /// Discount factor γ (Table V: 0.7).
-    pub gamma: f64,
-    /// Exploration rate ε (Table V: 0.3; \[I\] 1.0 reproduces the paper's uniform runs, Fig 10).
-    pub epsilon: f64,
-    /// \[I\] Greedy evaluation episodes after training (ε = 0, no learning; Fig 9): 10.
-    pub greedy_episodes: u32,
-    /// \[I\] How long to wait for the rig's actors and the orchestrator at start, s: 20.
-    pub connect_timeout_s: f64,
-    /// \[I\] How long to wait for each reply of the rig, s: 10 (the camera cycles every 2 s).
-    pub reply_timeout_s: f64,
-    /// \[I\] How long a reply wait spins before it blocks, µs: 0 (block at once, no busy core).
-    pub spin_us: u64,
-    /// The lease this process runs under, and the run's checkpoint.
-    pub lease: LeaseTerms,
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum LearnerConfig {
+    /// An S1 coin learning run (science §4).
+    Coin(CoinLearnerConfig),
+    /// An S0 graspability learning run (science §3).
+    Graspability(GraspabilityConfig),
+    /// A rig's self-test ([`crate::self_test`]), run before the rig's next lease.
+    SelfTest(SelfTestConfig),
 }
 
-impl Default for CoinLearnerConfig {
-    fn default() -> Self {
-        Self {
-            run_id: "coin".into(),
-            run_seed: 0,
-            episodes: 500,
-            epochs: 50,
-            alpha: 0.3,
-            gamma: 0.7,
-            epsilon: 0.3,
-            greedy_episodes: 10,
-            connect_timeout_s: 20.0,
-            reply_timeout_s: 10.0,
-            spin_us: 0,
-            lease: LeaseTerms::default(),
-        }
-    }
+/// The kinds `"kind"` may name.
+#[derive(Deserialize)]
+#[serde(rename_all = "kebab-case")]
+enum Kind {
+    Coin,
+    Graspability,
+    SelfTest,
 }
 
-fn unit_interval(name: &str, v: f64) -> Result<(), ConfigError> {
-    if (0.0..=1.0).contains(&v) {
-        Ok(())
+const KINDS: &str = r#""kind": "coin", "graspability" or "self-test""#;
+
+/// A `--config` that is not a learner configuration; the message names what is wrong, and
+/// where.
+#[derive(Debug, thiserror::Error)]
+pub enum LearnerConfigError {
+    /// Not JSON.
+    #[error("invalid learner --config: {0}")]
+    Json(serde_json::Error),
+    /// No `"kind"` field.
+    #[error(
+        "invalid learner --config: missing field `kind`: the configuration must say what to \
+         learn, {KINDS}"
+    )]
+    MissingKind,
+    /// `"kind"` is not a string.
+    #[error("invalid learner --config: field `kind` = {0} must be a string: {KINDS}")]
+    KindNotAString(Value),
+    /// `"kind"` names no kind of learner.
+    #[error("invalid learner --config: field `kind`: {0}")]
+    UnknownKind(serde_json::Error),
+    /// A field of the kind's configuration is unknown, missing or out of range.
+    #[error("invalid learner --config: {}{problem}", field_prefix(path))]
+    Field {
+        /// The field's path (`lease.seconds`), `.` for the object itself (an unknown field).
+        path: String,
+        /// What is wrong with it (in this message, so no `source` as well).
+        problem: serde_json::Error,
+    },
+}
+
+fn field_prefix(path: &str) -> String {
+    if path == "." {
+        String::new()
     } else {
-        Err(ConfigError(format!("{name} = {v} must lie in [0, 1]")))
+        format!("{path}: ")
     }
 }
 
-/// `v` seconds as a duration, if `v` is positive and finite.
-pub(crate) fn positive_seconds(v: f64) -> Option<Duration> {
-    Duration::try_from_secs_f64(v).ok().filter(|d| !d.is_zero())
-}
-
-fn seconds(name: &str, v: f64) -> Result<Duration, ConfigError> {
-    positive_seconds(v).ok_or_else(|| {
-        ConfigError(format!(
-            "{name} = {v} must be a positive, finite number of seconds"
-        ))
+/// The configuration of one kind, from the object without its `"kind"`; an error names the
+/// field's path.
+fn fields<C: DeserializeOwned>(value: Value) -> Result<C, LearnerConfigError> {
+    serde_path_to_error::deserialize(value).map_err(|e| LearnerConfigError::Field {
+        path: e.path().to_string(),
+        problem: e.into_inner(),
     })
 }
 
-impl CoinLearnerConfig {
-    /// Checks every value once, at load; the message names the field that is wrong.
-    pub fn validate(&self) -> Result<(), ConfigError> {
-        if self.run_id.is_empty() || self.run_id.len() > MAX_RUN_ID_LEN {
-            return Err(ConfigError(format!(
-                "run_id must be 1-{MAX_RUN_ID_LEN} bytes, got {}",
-                self.run_id.len()
-            )));
-        }
-        if self.epochs == 0 {
-            return Err(ConfigError("epochs must be at least 1".into()));
-        }
-        unit_interval("alpha", self.alpha)?;
-        unit_interval("gamma", self.gamma)?;
-        unit_interval("epsilon", self.epsilon)?;
-        seconds("connect_timeout_s", self.connect_timeout_s)?;
-        seconds("reply_timeout_s", self.reply_timeout_s)?;
-        self.lease.validate().map_err(ConfigError)?;
-        Ok(())
-    }
-
-    /// α and γ of Eq. 1.
-    pub fn learning(&self) -> Learning {
-        Learning {
-            alpha: self.alpha,
-            gamma: self.gamma,
-        }
-    }
-
-    /// The connect timeout (call [`Self::validate`] first; an invalid value gives 20 s).
-    pub fn connect_timeout(&self) -> Duration {
-        seconds("", self.connect_timeout_s).unwrap_or(Duration::from_secs(20))
-    }
-
-    /// The reply timeout (call [`Self::validate`] first; an invalid value gives 10 s).
-    pub fn reply_timeout(&self) -> Duration {
-        seconds("", self.reply_timeout_s).unwrap_or(Duration::from_secs(10))
-    }
-
-    /// The spin before a reply wait blocks.
-    pub fn spin(&self) -> Duration {
-        Duration::from_micros(self.spin_us)
-    }
-
-    /// The seed of the policy's random stream.
-    pub fn policy_seed(&self) -> u64 {
-        seed::derive(self.run_seed, Stream::Policy, 0)
-    }
-
-    /// The seed sent to the rig for episode `index` of `phase`: a pure function of the run seed,
-    /// so an episode rerun on another rig gets the same physics.
-    pub fn episode_seed(&self, phase: Phase, index: u32) -> u64 {
-        let stream = match phase {
-            Phase::Train => Stream::Episode,
-            Phase::Greedy => Stream::Greedy,
+impl LearnerConfig {
+    /// Parses `--config`; `None` (no `--config` at all, as when started by hand) is a coin run
+    /// with the defaults. A JSON object without `"kind"` is refused naming the field, and a
+    /// bad field of its kind by its path (`lease.seconds: …`).
+    pub fn parse(json: Option<&str>) -> Result<Self, LearnerConfigError> {
+        let Some(json) = json else {
+            return Ok(Self::Coin(CoinLearnerConfig::default()));
         };
-        seed::derive(self.run_seed, stream, u64::from(index))
+        let mut value: Value = serde_json::from_str(json).map_err(LearnerConfigError::Json)?;
+        let kind = match value.get("kind") {
+            Some(Value::String(kind)) => kind.clone(),
+            Some(other) => return Err(LearnerConfigError::KindNotAString(other.clone())),
+            None => return Err(LearnerConfigError::MissingKind),
+        };
+        let kind: Kind =
+            serde_json::from_value(Value::String(kind)).map_err(LearnerConfigError::UnknownKind)?;
+        if let Some(object) = value.as_object_mut() {
+            object.remove("kind");
+        }
+        Ok(match kind {
+            Kind::Coin => Self::Coin(fields(value)?),
+            Kind::Graspability => Self::Graspability(fields(value)?),
+            Kind::SelfTest => Self::SelfTest(fields(value)?),
+        })
+    }
+
+    /// The run id.
+    pub fn run_id(&self) -> &str {
+        match self {
+            Self::Coin(c) => &c.run_id,
+            Self::Graspability(c) => &c.run_id,
+            Self::SelfTest(_) => "self-test",
+        }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use temper_protocol::s0_world::ObjectKind;
 
     #[test]
-    fn defaults_are_table_v() {
-        let c = CoinLearnerConfig::default();
-        assert_eq!((c.episodes, c.epochs), (500, 50));
-        assert_eq!((c.alpha, c.gamma, c.epsilon), (0.3, 0.7, 0.3));
-        assert_eq!(c.greedy_episodes, 10);
-        assert_eq!(c.connect_timeout(), Duration::from_secs(20));
-        assert_eq!(c.reply_timeout(), Duration::from_secs(10));
-        assert_eq!(c.spin(), Duration::ZERO);
-        assert_eq!(c.validate(), Ok(()));
+    fn no_config_is_a_default_coin_run() {
+        assert_eq!(
+            LearnerConfig::parse(None).unwrap(),
+            LearnerConfig::Coin(CoinLearnerConfig::default())
+        );
     }
 
     #[test]
-    fn json_fills_defaults_and_refuses_unknown_fields() {
-        let c: CoinLearnerConfig =
-            serde_json::from_str(r#"{"run_id":"r1","run_seed":9,"epsilon":1.0}"#).unwrap();
-        assert_eq!(c.run_id, "r1");
-        assert_eq!(c.run_seed, 9);
-        assert_eq!(c.epsilon, 1.0);
-        assert_eq!(c.episodes, 500);
-        let err = serde_json::from_str::<CoinLearnerConfig>(r#"{"epsilom":1.0}"#).unwrap_err();
-        assert!(err.to_string().contains("epsilom"), "{err}");
+    fn the_kind_selects_the_run_and_the_rest_are_its_fields() {
+        let c =
+            LearnerConfig::parse(Some(r#"{"kind":"coin","run_id":"c1","epsilon":1.0}"#)).unwrap();
+        let LearnerConfig::Coin(coin) = c else {
+            panic!("{c:?}")
+        };
+        assert_eq!((coin.run_id.as_str(), coin.epsilon), ("c1", 1.0));
+        assert_eq!(coin.episodes, 500);
+        let g = LearnerConfig::parse(Some(
+            r#"{"kind":"graspability","run_id":"g1","object":"ball","learner":{"run_seed":3}}"#,
+        ))
+        .unwrap();
+        assert_eq!(g.run_id(), "g1");
+        let LearnerConfig::Graspability(g) = g else {
+            panic!("{g:?}")
+        };
+        assert_eq!(g.object, ObjectKind::Ball);
+        assert_eq!(g.learner.run_seed, 3);
+        assert_eq!(g.max_trials, 5000);
     }
 
     #[test]
-    fn out_of_range_values_name_their_field() {
-        let bad = [
-            CoinLearnerConfig {
-                epochs: 0,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                alpha: 1.5,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                gamma: f64::NAN,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                epsilon: -0.1,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                reply_timeout_s: 0.0,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                connect_timeout_s: f64::INFINITY,
-                ..Default::default()
-            },
-            CoinLearnerConfig {
-                run_id: String::new(),
-                ..Default::default()
-            },
-        ];
-        let names = [
-            "epochs",
-            "alpha",
-            "gamma",
-            "epsilon",
-            "reply_timeout_s",
-            "connect_timeout_s",
-            "run_id",
-        ];
-        for (c, name) in bad.iter().zip(names) {
-            let e = c.validate().unwrap_err();
-            assert!(e.to_string().contains(name), "{e}");
+    fn both_kinds_round_trip_with_their_tag() {
+        for c in [
+            LearnerConfig::Coin(CoinLearnerConfig::default()),
+            LearnerConfig::Graspability(GraspabilityConfig::default()),
+            LearnerConfig::SelfTest(SelfTestConfig::default()),
+        ] {
+            let json = serde_json::to_string(&c).unwrap();
+            assert!(json.starts_with(r#"{"kind":""#), "{json}");
+            assert_eq!(LearnerConfig::parse(Some(&json)).unwrap(), c);
         }
     }
 
     #[test]
-    fn seeds_follow_the_derivation_and_separate_phases() {
-        let c = CoinLearnerConfig {
-            run_seed: 77,
-            ..Default::default()
+    fn bad_configs_name_what_is_wrong() {
+        let cases = [
+            (r#"{"run_id":"c1","epsilon":1.0}"#, "missing field `kind`"),
+            (r#"{"kind":7}"#, "field `kind` = 7 must be a string"),
+            (r#"{"kind":"s1"}"#, "unknown variant `s1`"),
+            (
+                r#"{"kind":"coin","object":"pin"}"#,
+                "unknown field `object`",
+            ),
+            (
+                r#"{"kind":"graspability","epsilon":0.3}"#,
+                "unknown field `epsilon`",
+            ),
+            ("[1, 2]", "missing field `kind`"),
+            ("{", "EOF"),
+            (
+                r#"{"kind":"coin","connect_timeout_s":1e20}"#,
+                "connect_timeout_s: 100000000000000000000 s is beyond the bound of 1000000 s",
+            ),
+            (
+                r#"{"kind":"graspability","lease":{"seconds":-1}}"#,
+                "lease.seconds: -1 s must be at least 0 s",
+            ),
+            (
+                r#"{"kind":"self-test","reply_timeout_s":0}"#,
+                "reply_timeout_s: 0 s must be more than 0 s",
+            ),
+            (
+                r#"{"kind":"graspability","learner":{"alpah":0.1}}"#,
+                "learner.alpah: unknown field `alpah`",
+            ),
+        ];
+        for (json, want) in cases {
+            let e = LearnerConfig::parse(Some(json)).unwrap_err().to_string();
+            assert!(e.contains(want), "{json}: {e}");
+        }
+    }
+
+    #[test]
+    fn a_seed_beyond_i64_and_an_exact_float_survive_the_tag() {
+        let json = r#"{"kind":"graspability","learner":{"run_seed":18446744073709551615,
+                       "alpha":0.30000000000000004}}"#;
+        let LearnerConfig::Graspability(g) = LearnerConfig::parse(Some(json)).unwrap() else {
+            panic!()
         };
-        assert_eq!(c.policy_seed(), seed::derive(77, Stream::Policy, 0));
-        assert_eq!(
-            c.episode_seed(Phase::Train, 3),
-            seed::derive(77, Stream::Episode, 3)
-        );
-        assert_eq!(
-            c.episode_seed(Phase::Greedy, 3),
-            seed::derive(77, Stream::Greedy, 3)
-        );
-        assert_ne!(
-            c.episode_seed(Phase::Train, 3),
-            c.episode_seed(Phase::Greedy, 3)
-        );
+        assert_eq!(g.learner.run_seed, u64::MAX);
+        assert_eq!(g.learner.alpha, 0.1 + 0.2);
     }
 }

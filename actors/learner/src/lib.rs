@@ -1,50 +1,57 @@
-//! temper-learner: the S1 coin Q-learner (SPEC §4) and the S0 graspability learner (SPEC §3).
+//! temper-learner: the learner process, a thin shell over the two papers' models. The S1 coin
+//! Q-learner's science is [`temper_coin`], the S0 graspability learner's is
+//! [`temper_graspability`]; both are pure crates, and this one wires them to a rig's actor
+//! processes through `temper-runtime` and reports to the orchestrator.
 //!
-//! The pure core ([`state`], [`qtable`], [`policy`], [`reward`], [`episode`]) is the science,
-//! tested with no IPC; [`episode::CoinLearner`] runs the corrected S1 episode loop over any
-//! [`rig::CoinRig`]. [`run()`] wires it to a rig's actor processes ([`process_rig`]) and reports
-//! every episode to the orchestrator.
+//! One folder per paper:
+//! - [`coin`] (S1, science §4): the process rig ([`coin::ProcessRig`], a
+//!   [`temper_coin::CoinRig`] over the rig's processes), reading its replies, the process's
+//!   configuration and the episode loop's process ([`coin::EpisodeFailed`]).
+//! - [`graspability`] (S0, science §3): one trial's request sequence over any
+//!   [`graspability::TrialPorts`] ([`graspability::trial`]), its outcome read from the percepts
+//!   ([`graspability::measure`]) and the devices' replies ([`graspability::reply`]), the
+//!   process rig ([`graspability::ProcessTrialRig`], a [`temper_graspability::TrialRig`]), the
+//!   configuration and the process.
 //!
-//! [`s0`] is the S0 graspability learner: [`s0::GraspabilityLearner`] runs SPEC §3's reference
-//! trial loop one trial at a time over any [`s0::TrialRig`]. [`s0_trial`] is one trial's
-//! request sequence over any [`s0_trial::TrialPorts`] and [`s0_measure`] reads its outcome
-//! from the percepts; [`s0_process_rig`] runs it over the rig's processes.
+//! What both share: the link to a rig's part ([`link`]), why a rig request failed
+//! ([`rig_error`]), the lease's terms ([`lease_terms`]) and the run's checkpoint
+//! ([`checkpoint`]), the reports to the orchestrator (`reporting`), and the tagged `--config`
+//! ([`config::LearnerConfig`]). A rig's [`self_test`] (its configuration, pure checks and
+//! process) runs in a learner process too.
 //!
 //! One process, one run: [`run()`] reads the `--config` JSON, tagged by `"kind"`
-//! ([`LearnerConfig`]: `"coin"` or `"graspability"`).
+//! ([`LearnerConfig`]: `"coin"`, `"graspability"` or `"self-test"`).
 
 #![warn(missing_docs)]
 
-pub mod actor;
+pub mod checkpoint;
+pub mod coin;
 pub mod config;
-pub mod episode;
-pub mod learner_config;
-pub mod lease;
-mod link;
-pub mod policy;
-pub mod process_rig;
-pub mod qtable;
-pub mod reply;
+pub mod graspability;
+pub mod lease_terms;
+pub mod link;
 mod reporting;
-pub mod reward;
-pub mod rig;
-pub mod s0;
-mod s0_actor;
-pub mod s0_config;
-pub mod s0_measure;
-pub mod s0_process_rig;
-pub mod s0_reply;
-pub mod s0_trial;
+pub mod rig_error;
 pub mod self_test;
-pub mod state;
 
-#[cfg(test)]
-mod fake_rig;
+use temper_runtime::ActorArgs;
 
-pub use actor::run;
-pub use config::CoinLearnerConfig;
-pub use episode::CoinLearner;
-pub use learner_config::LearnerConfig;
-pub use rig::{CameraReading, CoinRig, CoinSighting, FingerState, RigError};
-pub use s0_actor::TrialAborted;
-pub use s0_config::{GraspabilityConfig, PairSourceSetting};
+pub use checkpoint::{Checkpoint, CheckpointError};
+pub use coin::CoinLearnerConfig;
+pub use config::{LearnerConfig, LearnerConfigError};
+pub use graspability::{GraspabilityConfig, PairSourceSetting, TrialAborted};
+pub use lease_terms::LeaseTerms;
+pub use link::Timing;
+pub use reporting::RELEASE_TIMEOUT;
+pub use rig_error::{Declined, Device, RigError};
+
+/// Runs the learner process: a coin run, a graspability run or a rig's self-test, as
+/// `--config`'s `"kind"` says (no `--config`: a coin run with the defaults). See
+/// [`LearnerConfig`].
+pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
+    match LearnerConfig::parse(args.config.as_deref())? {
+        LearnerConfig::Coin(config) => coin::run(args, config),
+        LearnerConfig::Graspability(config) => graspability::run(args, config),
+        LearnerConfig::SelfTest(config) => self_test::run(args, config),
+    }
+}

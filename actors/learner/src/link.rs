@@ -1,15 +1,16 @@
 //! One rig part as a learner's client: a request channel, its reply channel, and the call that
-//! sends one request and waits for the reply echoing its seq. Shared by the coin rig
-//! ([`crate::process_rig`]) and the S0 rig ([`crate::s0_process_rig`]).
+//! sends one request and waits for the reply echoing its seq and trace. Shared by the coin rig
+//! ([`crate::coin::process_rig`]) and the S0 rig ([`crate::graspability::process_rig`]).
 
 use std::time::Duration;
 
+use temper_protocol::Header;
 use temper_protocol::header::Message;
 use temper_protocol::topic::Topic;
 use temper_runtime::channel::{Receiver, Role, Sender, SpinBudget};
 use temper_runtime::{Actor, RuntimeError};
 
-use crate::rig::{Device, RigError};
+use crate::rig_error::{Device, RigError};
 
 /// How long to wait for the rig.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -53,7 +54,23 @@ pub(crate) fn transport(device: Device, error: RuntimeError) -> RigError {
     }
 }
 
-/// Sends `msg` on `link` and waits for the reply that echoes its seq.
+/// Checks that a reply to `request` (its seq already matched) carries the request's trace id: a
+/// stray reply of another episode or trial is refused, never read as this one's.
+pub(crate) fn same_trace(device: Device, request: &Header, reply: &Header) -> Result<(), RigError> {
+    if reply.trace_id == request.trace_id {
+        Ok(())
+    } else {
+        Err(RigError::StrayReply {
+            device,
+            seq: request.seq,
+            request_trace: request.trace_id,
+            reply_trace: reply.trace_id,
+        })
+    }
+}
+
+/// Sends `msg` on `link` and waits for the reply that echoes its seq; a reply with another
+/// trace id is refused ([`RigError::StrayReply`]).
 pub(crate) fn call<Q: Topic, P: Topic>(
     actor: &Actor,
     link: &Link<Q, P>,
@@ -69,14 +86,35 @@ pub(crate) fn call<Q: Topic, P: Topic>(
         .rx
         .recv_reply(actor, h.seq, timing.reply, SpinBudget(timing.spin))
         .map_err(|e| transport(link.device, e))?;
-    if reply.header().trace_id != h.trace_id {
-        tracing::warn!(
-            "{} replied to request {} with trace {} instead of {}",
-            link.device,
-            h.seq,
-            reply.header().trace_id,
-            h.trace_id
+    same_trace(link.device, &h, reply.header())?;
+    Ok(reply)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_reply_with_another_trace_is_refused_naming_both_ids() {
+        let request = Header::new(7, 1111);
+        assert!(same_trace(Device::Gripper, &request, &request.reply()).is_ok());
+        let stray = Header::new(7, 2222);
+        let e = same_trace(Device::Gripper, &request, &stray).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                RigError::StrayReply {
+                    device: Device::Gripper,
+                    seq: 7,
+                    request_trace: 1111,
+                    reply_trace: 2222,
+                }
+            ),
+            "{e:?}"
+        );
+        assert_eq!(
+            e.to_string(),
+            "gripper answered request 7 of trace 1111 with trace 2222"
         );
     }
-    Ok(reply)
 }

@@ -9,7 +9,8 @@ use serde::de::DeserializeOwned;
 use temper_protocol::control::{Report, ReportTopic};
 use temper_runtime::{Actor, ControlSender, RuntimeError};
 
-use crate::lease::{Checkpoint, LeaseTerms};
+use crate::checkpoint::Checkpoint;
+use crate::lease_terms::LeaseTerms;
 
 /// A runtime error as the run's error: shutdown becomes "interrupted", anything else passes
 /// unchanged.
@@ -62,7 +63,7 @@ pub(crate) fn restore<S: DeserializeOwned>(
     };
     let state = c
         .state()
-        .map_err(|why| anyhow!("checkpoint {}: {why}", path.display()))?;
+        .map_err(|e| anyhow!("checkpoint {}: its learner state: {e}", path.display()))?;
     tracing::info!(
         run = run_id,
         records = c.records,

@@ -1,16 +1,14 @@
 //! The perception actor: reads each depth frame in place from shared memory, perceives it
-//! (SPEC §1) and publishes a [`ScenePercept`] that echoes the frame's request, preceded by the
+//! (science §1) and publishes a [`ScenePercept`] that echoes the frame's request, preceded by the
 //! edge clouds H of its objects on [`EDGES_PATH`] (for live grasp planning).
 
-use std::time::Duration;
-
 use serde::{Deserialize, Serialize};
-use temper_protocol::Reason;
 use temper_protocol::control::ActorKind;
 use temper_protocol::percept::{
     MAX_OBJECTS, ObjectSummary, PerceptOutcome, ScenePercept, ScenePerceptTopic,
 };
 use temper_protocol::s0_scene::pose_to_wire;
+use temper_protocol::{Reason, Seconds};
 use temper_runtime::channel::Role;
 use temper_runtime::frame_channel::{FrameReceiver, Point};
 use temper_runtime::slice_channel::{EDGES_PATH, SliceSender};
@@ -22,17 +20,17 @@ use crate::{ObjectPercept, Perceiver, PerceptionConfig, Scene};
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ActorConfig {
-    /// SPEC §1's pipeline settings.
+    /// science §1's pipeline settings.
     pub scene: PerceptionConfig,
     /// How long to wait for the camera at start, s.
-    pub connect_timeout_s: f64,
+    pub connect_timeout_s: Seconds,
 }
 
 impl Default for ActorConfig {
     fn default() -> Self {
         Self {
             scene: PerceptionConfig::default(),
-            connect_timeout_s: 20.0,
+            connect_timeout_s: Seconds::lit(20.0),
         }
     }
 }
@@ -110,17 +108,8 @@ pub fn carried_edge_point(scene: &Scene, mut i: usize) -> Point {
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: ActorConfig = args.parse_config()?;
     cfg.scene.validate()?;
-    if !(cfg.connect_timeout_s.is_finite() && cfg.connect_timeout_s > 0.0) {
-        anyhow::bail!(
-            "`connect_timeout_s` = {} must be positive seconds",
-            cfg.connect_timeout_s
-        );
-    }
     let actor = Actor::start(ActorKind::Perception, args)?;
-    let frames = FrameReceiver::open(
-        &actor,
-        Role::Connect(Duration::from_secs_f64(cfg.connect_timeout_s)),
-    )?;
+    let frames = FrameReceiver::open(&actor, Role::Connect(cfg.connect_timeout_s.duration()))?;
     // The edge clouds before the percepts: a client that found the percepts finds them too.
     let edges = SliceSender::open(&actor, EDGES_PATH, INITIAL_EDGE_POINTS)?;
     let out = Sender::<ScenePerceptTopic>::open(&actor, Role::Serve)?;
@@ -213,6 +202,40 @@ mod tests {
                 [0.3, 0.0, 0.01],
                 [9.0, 9.0, 9.0]
             ]
+        );
+    }
+
+    #[test]
+    fn the_config_parses_strictly_and_refuses_seconds_out_of_range_naming_the_bound() {
+        let c: ActorConfig = serde_json::from_str("{}").unwrap();
+        assert_eq!(c, ActorConfig::default());
+        assert_eq!(c.connect_timeout_s.get(), 20.0);
+        let c: ActorConfig =
+            serde_json::from_str(r#"{"connect_timeout_s":2.5,"scene":{"table":{"seed":7}}}"#)
+                .unwrap();
+        assert_eq!((c.connect_timeout_s.get(), c.scene.table.seed), (2.5, 7));
+        for (value, bound) in [
+            ("1e20", "beyond the bound of 1000000 s"),
+            ("0", "must be more than 0 s"),
+            ("-1", "must be more than 0 s"),
+        ] {
+            let json = format!(r#"{{"connect_timeout_s":{value}}}"#);
+            let e = serde_json::from_str::<ActorConfig>(&json)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(bound), "{json}: {e}");
+        }
+        assert!(serde_json::from_str::<ActorConfig>(r#"{"connect_timeout":1}"#).is_err());
+    }
+
+    #[test]
+    fn the_actor_refuses_a_bad_seconds_field_before_it_starts() {
+        let mut args = temper_runtime::ActorArgs::new("temper-unused-domain", "rig0");
+        args.config = Some(r#"{"connect_timeout_s":1e20}"#.into());
+        let e = format!("{:#}", run(&args).unwrap_err());
+        assert!(
+            e.contains("`connect_timeout_s`") && e.contains("beyond the bound of 1000000 s"),
+            "{e}"
         );
     }
 }

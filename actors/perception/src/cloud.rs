@@ -1,5 +1,5 @@
 //! Organized point clouds: row-major `[f32; 3]` in the camera optical frame (z forward, x right,
-//! y down), NaN for invalid pixels (SPEC §1 step 1). The types live in `temper-pcd`, next to
+//! y down), NaN for invalid pixels (science §1.1). The types live in `temper-pcd`, next to
 //! the PCD files that hold them, so the camera shares them without depending on perception.
 
 pub use temper_pcd::cloud::{CloudView, OrganizedCloud, ShapeError, is_valid};

@@ -1,5 +1,5 @@
 //! Objects: organized connected components, like PCL's
-//! `OrganizedConnectedComponentSegmentation` with a Euclidean comparator (SPEC §1 step 3).
+//! `OrganizedConnectedComponentSegmentation` with a Euclidean comparator (science §1.3).
 //!
 //! One raster pass over the image: each valid, non-excluded pixel is compared with its left and
 //! its upper neighbour, and joined to it (union-find) when the two points are at most

@@ -1,4 +1,4 @@
-//! Perception's configuration: every \[I\] value of SPEC §1, with its default in one place.
+//! Perception's configuration: every \[I\] value of science §1, with its default in one place.
 
 use serde::{Deserialize, Serialize};
 
@@ -11,7 +11,7 @@ pub const VGA_PIXELS: usize = 640 * 480;
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct PerceptionConfig {
-    /// The table fit (SPEC §1 step 2).
+    /// The table fit (science §1.2).
     pub table: TableConfig,
     /// Object segmentation (step 3).
     pub clusters: ClusterConfig,
@@ -19,7 +19,7 @@ pub struct PerceptionConfig {
     pub edges: EdgeConfig,
 }
 
-/// RANSAC plane fit with PCL `SACSegmentation` semantics (SPEC §1 step 2).
+/// RANSAC plane fit with PCL `SACSegmentation` semantics (science §1.2).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct TableConfig {
@@ -48,7 +48,7 @@ impl Default for TableConfig {
     }
 }
 
-/// Organized connected components (SPEC §1 step 3).
+/// Organized connected components (science §1.3).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClusterConfig {
@@ -72,7 +72,7 @@ impl Default for ClusterConfig {
     }
 }
 
-/// Edge pixels of a cluster (SPEC §1 step 5).
+/// Edge pixels of a cluster (science §1.5).
 #[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields, default)]
 pub struct EdgeConfig {

@@ -1,5 +1,5 @@
 //! The edge cloud H of an object: its edge pixels, like PCL's `OrganizedEdgeFromNormals`
-//! (SPEC §1 step 5), restricted to one cluster.
+//! (science §1.5), restricted to one cluster.
 //!
 //! - **OCCLUDING**: a depth jump to one of the 8 neighbours, `z_neighbour − z > t·z`
 //!   (t = `depth_discontinuity`, PCL's 0.02), where this pixel is the nearer side. A NaN

@@ -1,6 +1,8 @@
-//! temper-perception: S0 perception (SPEC §1) as a pure library: one organized depth frame in,
-//! the table and each object's centre of mass μ and edge cloud H out, and the displacement
-//! ‖O_v‖ between two frames. No I/O besides the PCD file helpers; the actor shell comes later.
+//! temper-perception: S0 perception (science §1): one organized depth frame in, the table and
+//! each object's centre of mass μ and edge cloud H out, and the displacement ‖O_v‖ between two
+//! frames. The pipeline is pure (no I/O besides the PCD file helpers); [`run`] is the actor
+//! shell that perceives each camera frame in place from shared memory and publishes its
+//! percept and edge clouds ([`actor`]).
 //!
 //! # Pipeline ([`perceive`])
 //! 1. An organized cloud, `&[[f32; 3]]` row-major with width and height, camera optical frame,
@@ -13,8 +15,8 @@
 //!
 //! Positions are reported in a table frame ([`table_frame`]: z up along the table normal,
 //! origin on the table under the centroid of its visible part, x along the camera's view
-//! direction), valid for any camera pose. Every parameter is in [`PerceptionConfig`] with SPEC
-//! defaults; [`describe()`] prints a scene for the CLI.
+//! direction), valid for any camera pose. Every parameter is in [`PerceptionConfig`] with the
+//! defaults of science §1; [`describe()`] prints a scene for the CLI.
 //!
 //! # Files
 //! [`pcd`] reads and writes PCL's PCD v0.7 (ascii, binary, binary_compressed) with its own

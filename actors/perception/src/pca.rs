@@ -1,5 +1,5 @@
 //! Principal components of a point set: the centroid and the eigen-decomposition of the
-//! covariance, shared by the plane refinement (SPEC §1 step 2) and the curvature of edges
+//! covariance, shared by the plane refinement (science §1.2) and the curvature of edges
 //! (step 5).
 
 use nalgebra::{Matrix3, Point3, SymmetricEigen, Vector3};

@@ -1,4 +1,4 @@
-//! The table plane: RANSAC with PCL `SACSegmentation` semantics (SPEC §1 step 2).
+//! The table plane: RANSAC with PCL `SACSegmentation` semantics (science §1.2).
 //!
 //! - Samples of 3 distinct valid points, drawn with `ChaCha8Rng::seed_from_u64(seed)`, so a
 //!   frame always gives the same plane. Collinear samples are skipped (PCL's `isSampleGood`);

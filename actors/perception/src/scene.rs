@@ -1,5 +1,5 @@
 //! One frame → a [`Scene`]: the table, its frame, and each object's μ and edge cloud H
-//! (SPEC §1 steps 1–5), plus the displacement ‖O_v‖ between two frames (step 6).
+//! (science §1.1–§1.5), plus the displacement ‖O_v‖ between two frames (step 6).
 //!
 //! What a frame without something gives:
 //! - no valid point at all (NaN-only), or fewer than 3: `Err(TooFewFinitePoints)`;
@@ -32,7 +32,7 @@ pub struct TablePlane {
     pub inliers: usize,
 }
 
-/// One object: a cluster of the frame (SPEC §1 steps 3–5). Positions are in the table frame
+/// One object: a cluster of the frame (science §1.3–§1.5). Positions are in the table frame
 /// unless named `_camera`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ObjectPercept {
@@ -122,7 +122,7 @@ impl Perceiver {
     ) -> Result<Scene, PerceptionError> {
         config.validate()?;
         let cloud = CloudView::new(points, width, height)?;
-        // SPEC §1 step 2: the table.
+        // science §1.2: the table.
         let inliers = std::mem::take(&mut self.inliers);
         let fit = fit_plane_in(&mut self.plane, cloud, &config.table, inliers)?;
         let needed = scale_to_resolution(config.table.min_table_points, cloud.len());
@@ -229,7 +229,7 @@ fn object(
     }
 }
 
-/// SPEC §1 step 6: ‖O_v‖ = ‖μ_after − μ_before‖, in **cm**.
+/// science §1.6: ‖O_v‖ = ‖μ_after − μ_before‖, in **cm**.
 ///
 /// Uses the camera-frame centroids: the camera does not move between the two frames, while
 /// the table frame's origin (the centroid of the visible table) shifts slightly when the object

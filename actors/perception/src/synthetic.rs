@@ -1,6 +1,6 @@
 //! Test scenes: organized clouds ray-cast analytically (a finite table with boxes and spheres on
-//! it) through the Xtion's pinhole model, with optional axial noise and quantisation (SPEC §1
-//! "Camera model"). Ground truth comes along: which surface each pixel saw, noise-free.
+//! it) through the Xtion's pinhole model, with optional axial noise and quantisation
+//! (science §1.8). Ground truth comes along: which surface each pixel saw, noise-free.
 
 use nalgebra::{Isometry3, Matrix3, Point3, Rotation3, Translation3, UnitQuaternion, Vector3};
 use rand::SeedableRng;
@@ -50,9 +50,9 @@ pub struct SceneSpec {
     pub camera: Isometry3<f64>,
     /// Intrinsics.
     pub intrinsics: Intrinsics,
-    /// Axial noise (σ of SPEC §1) with this seed.
+    /// Axial noise (σ of science §1.8) with this seed.
     pub noise_seed: Option<u64>,
-    /// Depth quantisation (SPEC §1).
+    /// Depth quantisation (science §1.8).
     pub quantise: bool,
 }
 

@@ -1,4 +1,4 @@
-//! The table frame perception reports in (SPEC §1; the world frame of `s0_world` is a table
+//! The table frame perception reports in (science §1.7; the world frame of `s0_world` is a table
 //! frame too, z up with the table top at z = 0).
 //!
 //! - z: the plane normal, oriented towards the camera (up, for a camera above the table);

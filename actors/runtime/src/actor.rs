@@ -56,7 +56,18 @@ impl ActorArgs {
         match &self.config {
             None => Ok(C::default()),
             Some(json) => {
-                serde_json::from_str(json).map_err(|e| RuntimeError::Config(e.to_string()))
+                let de = &mut serde_json::Deserializer::from_str(json);
+                serde_path_to_error::deserialize(de).map_err(|e| {
+                    let path = e.path().to_string();
+                    RuntimeError::ConfigField {
+                        field: if path == "." {
+                            "(the whole config)".into()
+                        } else {
+                            path
+                        },
+                        problem: e.into_inner(),
+                    }
+                })
             }
         }
     }
@@ -255,5 +266,70 @@ impl Actor {
             }
             SpinBudget::turn(spun);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde::Deserialize;
+    use temper_protocol::Seconds;
+
+    #[derive(Debug, Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Cfg {
+        #[serde(default = "twenty")]
+        connect_timeout_s: Seconds,
+    }
+
+    impl Default for Cfg {
+        fn default() -> Self {
+            Cfg {
+                connect_timeout_s: twenty(),
+            }
+        }
+    }
+
+    fn twenty() -> Seconds {
+        Seconds::lit(20.0)
+    }
+
+    fn parse(json: &str) -> Result<Cfg, RuntimeError> {
+        let mut args = ActorArgs::new("d_", "r");
+        args.config = Some(json.into());
+        args.parse_config()
+    }
+
+    #[test]
+    fn a_bad_seconds_value_is_refused_naming_the_field_and_the_bound() {
+        let e = parse(r#"{"connect_timeout_s":1e20}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("`connect_timeout_s`"), "{e}");
+        assert!(e.contains("beyond the bound of 1000000 s"), "{e}");
+        let e = parse(r#"{"connect_timeout_s":0}"#).unwrap_err().to_string();
+        assert!(
+            e.contains("`connect_timeout_s`") && e.contains("more than 0 s"),
+            "{e}"
+        );
+        let e = parse(r#"{"connect_timeout_sec":1}"#)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("unknown field `connect_timeout_sec`"), "{e}");
+        assert_eq!(
+            parse(r#"{"connect_timeout_s":2}"#)
+                .unwrap()
+                .connect_timeout_s
+                .get(),
+            2.0
+        );
+        assert_eq!(
+            ActorArgs::new("d_", "r")
+                .parse_config::<Cfg>()
+                .unwrap()
+                .connect_timeout_s
+                .get(),
+            20.0
+        );
     }
 }

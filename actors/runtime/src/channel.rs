@@ -12,6 +12,10 @@ use iceoryx2::port::notifier::Notifier;
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
+use iceoryx2::service::builder::event::{EventOpenError, EventOpenOrCreateError};
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeCreateError, PublishSubscribeOpenError, PublishSubscribeOpenOrCreateError,
+};
 use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use temper_protocol::header::Message;
@@ -136,14 +140,14 @@ fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
 /// Calls `open` until it stops failing with a transient iceoryx2 state: a service a crashed
 /// peer's cleanup is removing, or another process is creating, right now (`HangsInCreation`,
 /// `IsMarkedForDestruction`). Seen when a rig's actors restart together after a crash.
-pub(crate) fn retry_transient<T, E: core::fmt::Debug>(
+pub(crate) fn retry_transient<T, E: Transient>(
     mut open: impl FnMut() -> Result<T, E>,
 ) -> Result<T, E> {
     const ATTEMPTS: u32 = 300;
     let mut attempt = 0;
     loop {
         match open() {
-            Err(e) if attempt < ATTEMPTS && is_transient(&format!("{e:?}")) => {
+            Err(e) if attempt < ATTEMPTS && e.is_transient() => {
                 attempt += 1;
                 std::thread::sleep(std::time::Duration::from_millis(10));
             }
@@ -152,10 +156,33 @@ pub(crate) fn retry_transient<T, E: core::fmt::Debug>(
     }
 }
 
-fn is_transient(debug: &str) -> bool {
-    ["HangsInCreation", "IsMarkedForDestruction", "InCreation"]
-        .iter()
-        .any(|k| debug.contains(k))
+/// An iceoryx2 open-or-create error that may clear by itself if the call is repeated shortly.
+pub(crate) trait Transient {
+    /// The service is being created or removed by another process right now.
+    fn is_transient(&self) -> bool;
+}
+
+impl Transient for PublishSubscribeOpenOrCreateError {
+    fn is_transient(&self) -> bool {
+        use PublishSubscribeCreateError as C;
+        use PublishSubscribeOpenError as O;
+        matches!(
+            self,
+            Self::PublishSubscribeOpenError(O::HangsInCreation | O::IsMarkedForDestruction)
+                | Self::PublishSubscribeCreateError(C::HangsInCreation)
+        )
+    }
+}
+
+impl Transient for EventOpenOrCreateError {
+    fn is_transient(&self) -> bool {
+        matches!(
+            self,
+            Self::EventOpenError(
+                EventOpenError::HangsInCreation | EventOpenError::IsMarkedForDestruction
+            )
+        )
+    }
 }
 
 pub(crate) fn connect_if_client(
@@ -442,5 +469,63 @@ impl<T: Topic> Wakeable for Receiver<T> {
 
     fn has_pending(&self) -> bool {
         self.subscriber.has_samples().unwrap_or(true)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn only_a_service_in_creation_or_removal_is_retried() {
+        use PublishSubscribeOpenOrCreateError as P;
+        assert!(
+            P::PublishSubscribeOpenError(PublishSubscribeOpenError::HangsInCreation).is_transient()
+        );
+        assert!(
+            P::PublishSubscribeOpenError(PublishSubscribeOpenError::IsMarkedForDestruction)
+                .is_transient()
+        );
+        assert!(
+            P::PublishSubscribeCreateError(PublishSubscribeCreateError::HangsInCreation)
+                .is_transient()
+        );
+        assert!(
+            !P::PublishSubscribeOpenError(PublishSubscribeOpenError::IncompatibleTypes)
+                .is_transient()
+        );
+        assert!(
+            !P::PublishSubscribeCreateError(PublishSubscribeCreateError::AlreadyExists)
+                .is_transient()
+        );
+        assert!(!P::SystemInFlux.is_transient());
+        assert!(
+            EventOpenOrCreateError::EventOpenError(EventOpenError::IsMarkedForDestruction)
+                .is_transient()
+        );
+        assert!(!EventOpenOrCreateError::SystemInFlux.is_transient());
+    }
+
+    #[test]
+    fn a_transient_error_is_retried_until_it_clears_and_a_lasting_one_is_returned_at_once() {
+        let mut calls = 0;
+        let r: Result<u32, _> = retry_transient(|| {
+            calls += 1;
+            if calls < 3 {
+                Err(EventOpenOrCreateError::EventOpenError(
+                    EventOpenError::HangsInCreation,
+                ))
+            } else {
+                Ok(7)
+            }
+        });
+        assert_eq!((r.ok(), calls), (Some(7), 3));
+        let mut calls = 0;
+        let r: Result<u32, _> = retry_transient(|| {
+            calls += 1;
+            Err(EventOpenOrCreateError::SystemInFlux)
+        });
+        assert!(r.is_err());
+        assert_eq!(calls, 1);
     }
 }

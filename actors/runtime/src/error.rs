@@ -66,6 +66,15 @@ pub enum RuntimeError {
     /// The actor's configuration is invalid.
     #[error("invalid configuration: {0}")]
     Config(String),
+    /// A field of the actor's `--config` JSON is wrong (out of its bounds, of another type,
+    /// unknown).
+    #[error("invalid configuration: `{field}`: {problem}")]
+    ConfigField {
+        /// The field's path in the JSON (`a.b[2].c`).
+        field: String,
+        /// What is wrong with it (told in this error's message, so it is no `source` too).
+        problem: serde_json::Error,
+    },
 }
 
 impl RuntimeError {

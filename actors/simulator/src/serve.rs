@@ -15,12 +15,15 @@ use temper_protocol::servo::{GripperBusStateTopic, GripperBusWriteTopic};
 use temper_runtime::channel::{Receiver, Role, Sender};
 use temper_runtime::{Actor, ActorArgs, Flow};
 
-use crate::bus::serve_arm;
-use crate::s0::RigState;
-use crate::s0_link::{serve_object_reset, serve_rig_bus, serve_tool, serve_world};
+use temper_sim_world::coin::{Motion, World};
+use temper_sim_world::graspability::RigState;
+
+use crate::coin::{SmartCamera, serve_arm};
+use crate::config::Config;
+use crate::emulated_bus::EmulatedBuses;
+use crate::graspability::{serve_object_reset, serve_tool, serve_world};
+use crate::rig_bus::serve_rig_bus;
 use crate::shared_rig::{RigGuard, SharedRig};
-use crate::world::Motion;
-use crate::{Config, EmulatedBuses, SmartCamera, World};
 
 /// Runs the simulator of one rig: serves scene resets (S1 coin and S0 object), the gripper's
 /// servo bus (S1 fingers and the S0 Cyton gripper), the arm's sim links (S1 moves and the S0
@@ -32,7 +35,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let actor = Actor::start(ActorKind::Simulator, args)?;
     let _span = tracing::info_span!("simulator", rig = actor.rig()).entered();
     let rig = RigState::new(&cfg.s0_rig, &cfg.present).context("S0 object shapes")?;
-    let shared = SharedRig::new(World::new(&cfg), rig);
+    let shared = SharedRig::new(World::new(&cfg.world()), rig);
     let camera = SmartCamera::spawn(&cfg.smart_camera, Arc::clone(shared.world()))?;
     tracing::info!(
         addr = %camera.local_addr(),

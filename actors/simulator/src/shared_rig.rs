@@ -13,8 +13,8 @@
 
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError};
 
-use crate::World;
-use crate::s0::RigState;
+use temper_sim_world::coin::World;
+use temper_sim_world::graspability::RigState;
 
 /// The world and the S0 trial state behind their locks.
 #[derive(Clone)]

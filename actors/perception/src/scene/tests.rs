@@ -196,7 +196,7 @@ fn two_objects_largest_first_and_deterministic() {
 
 #[test]
 fn displacement_between_frames_in_cm() {
-    // The ball rolls 12 cm, the cube is nudged 0.5 cm (SPEC §3 "The simulated objects").
+    // The ball rolls 12 cm, the cube is nudged 0.5 cm (science §3.10).
     let ball = |x: f64| Solid::Sphere {
         x,
         y: 0.0,

@@ -1,0 +1,106 @@
+//! What the types of the experiment file cannot say, checked once after the parse: names and
+//! ids, the kinds and their sections, value ranges, and each rig against the kinds it serves.
+
+use super::{Experiment, ExperimentKind, Invalid, RigSpec, ServoBusKind};
+
+impl Experiment {
+    /// Checks the parsed file; the error names the field.
+    pub(super) fn validate(&self) -> Result<(), Invalid> {
+        if self.name.is_empty()
+            || !self
+                .name
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || "-_.".contains(c))
+        {
+            return Err(Invalid::File(format!(
+                "`name` = {:?} must be non-empty letters, digits, `-`, `_` or `.`",
+                self.name
+            )));
+        }
+        let kinds = self.kinds();
+        if kinds.is_empty() {
+            return Err(Invalid::File(
+                "`kind` needs at least one of \"graspability\", \"coin\"".into(),
+            ));
+        }
+        if kinds
+            .iter()
+            .enumerate()
+            .any(|(i, k)| kinds[..i].contains(k))
+        {
+            return Err(Invalid::File(format!(
+                "`kind` = {kinds:?} lists a kind twice"
+            )));
+        }
+        if self.graspability.is_some() && !kinds.contains(&ExperimentKind::Graspability) {
+            return Err(Invalid::File(
+                "a [graspability] section needs `graspability` in `kind`".into(),
+            ));
+        }
+        if self.coin.is_some() && !kinds.contains(&ExperimentKind::Coin) {
+            return Err(Invalid::File(
+                "a [coin] section needs `coin` in `kind`".into(),
+            ));
+        }
+        if kinds.contains(&ExperimentKind::Graspability) {
+            self.graspability_settings().validate()?;
+        }
+        if kinds.contains(&ExperimentKind::Coin) {
+            self.coin
+                .as_ref()
+                .ok_or_else(|| Invalid::File("`kind = \"coin\"` needs a [coin] section".into()))?
+                .validate()?;
+        }
+        self.validate_rigs()?;
+        self.supervision.validate()
+    }
+
+    fn validate_rigs(&self) -> Result<(), Invalid> {
+        if self.rigs.is_empty() {
+            return Err(Invalid::File(
+                "at least one [[rigs]] entry is needed".into(),
+            ));
+        }
+        let mut ids: Vec<&str> = Vec::new();
+        for rig in &self.rigs {
+            let id = rig.id();
+            if id.is_empty()
+                || id.len() > 32
+                || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+            {
+                return Err(Invalid::File(format!(
+                    "rig id {id:?} must be 1-32 letters, digits or `-`"
+                )));
+            }
+            if ids.contains(&id) {
+                return Err(Invalid::File(format!("rig id {id:?} appears twice")));
+            }
+            ids.push(id);
+            match rig {
+                RigSpec::Real(real) => {
+                    let objects = self.graspability_settings().objects;
+                    super::real_rig::validate_real(real, &self.kinds(), &objects)?;
+                }
+                RigSpec::Sim(sim) => {
+                    if sim.servo_bus == ServoBusKind::EmulatedDynamixel && sim.realtime {
+                        return Err(Invalid::rig(
+                            id,
+                            "`servo_bus = \"emulated-dynamixel\"` needs `realtime = false` (the \
+                             emulated servos answer at once)",
+                        ));
+                    }
+                    if !(sim.timing_scale > 0.0 && sim.timing_scale.is_finite()) {
+                        return Err(Invalid::rig(
+                            id,
+                            format!(
+                                "`timing_scale` = {} must be a positive number",
+                                sim.timing_scale
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}

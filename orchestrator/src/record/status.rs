@@ -1,0 +1,205 @@
+//! `temper status DIR`: what a running or finished experiment has done, from its journal and
+//! its experiment file: runs done, in flight and queued; each rig's runs; failures and resumes.
+
+use std::collections::{BTreeMap, HashSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::experiment::Experiment;
+use crate::record::journal::{self, Event, JOURNAL_FILE};
+use crate::record::runs;
+
+/// The status text of the experiment in `dir`.
+pub fn status(dir: &Path) -> anyhow::Result<String> {
+    let exp = Experiment::load(&dir.join("experiment.toml"))?;
+    let events = journal::read(&dir.join(JOURNAL_FILE))?;
+    Ok(describe(&exp, &events))
+}
+
+/// The status of `exp` given its journal.
+pub fn describe(exp: &Experiment, events: &[Event]) -> String {
+    let plan = runs::plan_all(exp);
+    let mut started: BTreeMap<String, String> = BTreeMap::new();
+    let mut finished: HashSet<String> = HashSet::new();
+    let mut rigs: BTreeMap<String, (usize, usize)> = BTreeMap::new();
+    let (mut trials, mut episodes, mut failures, mut resumes) = (0usize, 0usize, 0usize, 0usize);
+    let (mut aborted, mut restarts) = (0usize, 0usize);
+    let mut quarantined: Vec<String> = Vec::new();
+    let mut ended: Option<String> = None;
+    // Each rig's state as the journal last showed it, and the run holding each rig.
+    let mut state: BTreeMap<String, String> = BTreeMap::new();
+    let mut holder: BTreeMap<String, String> = BTreeMap::new();
+    let (mut granted, mut revoked, mut tests_failed) = (0usize, 0usize, 0usize);
+    for ev in events {
+        match ev {
+            Event::LeaseGranted { run_id, rig, .. } => {
+                granted += 1;
+                holder.insert(rig.clone(), run_id.clone());
+                state.insert(rig.clone(), format!("leased to {run_id}"));
+            }
+            Event::LeaseEnded { rig, .. } => {
+                holder.remove(rig);
+                state.insert(rig.clone(), "idle".into());
+            }
+            Event::LeaseRevoked { rig, .. } => {
+                revoked += 1;
+                holder.remove(rig);
+                state.insert(rig.clone(), "self-test".into());
+            }
+            Event::SelfTest { rig, passed, .. } => {
+                tests_failed += usize::from(!passed);
+                state.insert(
+                    rig.clone(),
+                    if *passed {
+                        "idle"
+                    } else {
+                        "failed its self-test"
+                    }
+                    .into(),
+                );
+            }
+            Event::RunStarted { run_id, rig, .. } => {
+                started.insert(run_id.clone(), rig.clone());
+                rigs.entry(rig.clone()).or_default().0 += 1;
+                ended = None;
+            }
+            Event::RunFinished { run_id, .. } => {
+                finished.insert(run_id.clone());
+                if let Some(rig) = started.get(run_id) {
+                    rigs.entry(rig.clone()).or_default().1 += 1;
+                }
+            }
+            Event::Trial { .. } => trials += 1,
+            Event::Episode { .. } => episodes += 1,
+            Event::ActorFailed { .. } => failures += 1,
+            Event::RunAborted { .. } => aborted += 1,
+            Event::RigRestarted { rig, .. } => {
+                restarts += 1;
+                state.insert(rig.clone(), "self-test".into());
+            }
+            Event::RigQuarantined { rig, .. } => {
+                quarantined.push(rig.clone());
+                state.insert(rig.clone(), "quarantined".into());
+            }
+            Event::ExperimentResumed { .. } => {
+                resumes += 1;
+                ended = None;
+            }
+            Event::ExperimentEnded { status, .. } => ended = Some(status.clone()),
+            Event::ExperimentStarted { .. } => {}
+        }
+    }
+    let done = plan
+        .iter()
+        .filter(|p| finished.contains(p.run_id()))
+        .count();
+    let holding: HashSet<&String> = holder.values().collect();
+    let in_flight: Vec<&runs::Planned> = plan
+        .iter()
+        .filter(|p| started.contains_key(p.run_id()) && !finished.contains(p.run_id()))
+        .collect();
+    let leased = in_flight
+        .iter()
+        .filter(|p| holding.contains(&p.run_id().to_string()))
+        .count();
+    let queued = plan.len() - done - in_flight.len();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "experiment {}: {}",
+        exp.name,
+        ended.map_or(
+            "running (or stopped without an end: `temper run --resume`)".into(),
+            |s| s
+        )
+    );
+    let _ = writeln!(
+        out,
+        "runs: {done} done, {} in flight ({leased} on a rig, {} between leases), {queued} queued, of {}",
+        in_flight.len(),
+        in_flight.len() - leased,
+        plan.len()
+    );
+    for p in &in_flight {
+        let _ = writeln!(
+            out,
+            "  in flight: {} ({}, seed {}) on {}",
+            p.run_id(),
+            p.setting(),
+            p.seed_index(),
+            started[p.run_id()]
+        );
+    }
+    let _ = writeln!(out, "records: {trials} S0 trials, {episodes} S1 episodes");
+    for (rig, (s, f)) in &rigs {
+        let now = state.get(rig).map_or("", String::as_str);
+        let _ = writeln!(out, "rig {rig}: {now}; {s} lease(s), {f} run(s) finished");
+    }
+    let _ = writeln!(
+        out,
+        "leases: {granted} granted, {revoked} revoked; self-tests failed: {tests_failed}"
+    );
+    let _ = writeln!(
+        out,
+        "actor failures: {failures}; aborted attempts: {aborted}; rig restarts: {restarts}; resumes: {resumes}"
+    );
+    if !quarantined.is_empty() {
+        let _ = writeln!(out, "quarantined: {}", quarantined.join(", "));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn status_counts_done_in_flight_and_queued_runs() {
+        let exp = Experiment::parse(
+            "name = \"t\"\nkind = \"coin\"\nseed = 1\n[coin]\nepsilon = [1.0, 0.3, 0.1]\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n",
+            "t",
+        )
+        .unwrap();
+        let plan = runs::plan_all(&exp);
+        let started = |i: usize| Event::RunStarted {
+            run_id: plan[i].run_id().into(),
+            setting: plan[i].setting(),
+            seed_index: 0,
+            rig: "rig0".into(),
+        };
+        let events = [
+            started(0),
+            Event::RunFinished {
+                run_id: plan[0].run_id().into(),
+                episodes: 500,
+            },
+            started(1),
+            Event::ActorFailed {
+                kind: "camera".into(),
+                rig: "rig0".into(),
+                pid: 9,
+                status: "killed by signal 9".into(),
+            },
+        ];
+        let text = describe(&exp, &events);
+        assert!(
+            text.contains(
+                "runs: 1 done, 1 in flight (0 on a rig, 1 between leases), 1 queued, of 3"
+            ),
+            "{text}"
+        );
+        assert!(
+            text.contains(&format!("in flight: {}", plan[1].run_id())),
+            "{text}"
+        );
+        assert!(
+            text.contains("rig rig0: ; 2 lease(s), 1 run(s) finished"),
+            "{text}"
+        );
+        assert!(
+            text.contains("actor failures: 1; aborted attempts: 0; rig restarts: 0; resumes: 0"),
+            "{text}"
+        );
+        assert!(text.contains("running"), "{text}");
+    }
+}

@@ -1,0 +1,265 @@
+//! What each `temper` command does: run an actor, an experiment, a report, a tool, the bench.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Duration;
+
+use temper_orchestrator::deployment::{self, Outcome};
+use temper_orchestrator::experiment::Experiment;
+use temper_orchestrator::reports;
+use temper_protocol::control::ActorKind;
+use temper_runtime::ActorArgs;
+use temper_runtime::shutdown::Shutdown;
+
+use crate::cli::{Command, RigAction};
+
+fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
+    match kind {
+        ActorKind::Simulator => temper_simulator::run(args),
+        ActorKind::GripperDriver => temper_gripper_driver::run(args),
+        ActorKind::ArmDriver => temper_arm_driver::run(args),
+        ActorKind::Camera => temper_camera::run(args),
+        ActorKind::Learner => temper_learner::run(args),
+        ActorKind::Perception => temper_perception::run(args),
+        ActorKind::GraspPlanning => temper_grasp_planning::run(args),
+        ActorKind::Orchestrator => {
+            anyhow::bail!("`orchestrator` is the control plane, not an actor: use `temper run`")
+        }
+    }
+}
+
+pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
+    match command {
+        Command::Actor {
+            kind,
+            domain,
+            rig,
+            config,
+            spin_us,
+            as_protocol_version,
+        } => {
+            let args = ActorArgs {
+                domain,
+                rig,
+                config,
+                protocol_version: as_protocol_version,
+                spin: Duration::from_micros(spin_us),
+            };
+            // Handlers first, so a stop request is seen however early it comes.
+            let _ = Shutdown::install();
+            match run_actor(kind, &args) {
+                // Stopped by SIGINT/SIGTERM, possibly in the middle of starting: a clean stop.
+                Err(e) if Shutdown::signalled() => {
+                    tracing::info!(
+                        "{kind} of {} stopped: {}",
+                        args.rig,
+                        crate::cli::told_once(&e)
+                    );
+                    Ok(ExitCode::SUCCESS)
+                }
+                result => {
+                    result.map_err(|e| e.context(format!("actor {kind} of {}", args.rig)))?;
+                    Ok(ExitCode::SUCCESS)
+                }
+            }
+        }
+        Command::Run {
+            experiment,
+            out,
+            resume,
+        } => {
+            let exp = match (&experiment, &resume) {
+                // A name that is not a file: a built-in experiment (`temper run impulsiveness-sweep`).
+                (Some(path), _) if !path.exists() => {
+                    match path.to_str().and_then(Experiment::built_in) {
+                        Some(e) => e,
+                        None => Experiment::load(path)?,
+                    }
+                }
+                (Some(path), _) => Experiment::load(path)?,
+                (None, Some(dir)) => Experiment::load(&dir.join("experiment.toml"))?,
+                (None, None) => Experiment::default_experiment(),
+            };
+            let out = resume
+                .clone()
+                .or(out)
+                .or_else(|| exp.output.clone())
+                .unwrap_or_else(|| deployment::default_output(&exp));
+            let what = match (&experiment, &resume) {
+                (Some(p), _) => p.display().to_string(),
+                (None, Some(d)) => d.join("experiment.toml").display().to_string(),
+                (None, None) => "the embedded default experiment".to_string(),
+            };
+            println!(
+                "temper: running {what} ({}), outputs in {}",
+                exp.name,
+                out.display()
+            );
+            let runtime = tokio::runtime::Builder::new_current_thread()
+                .enable_all()
+                .build()?;
+            let ended = runtime.block_on(deployment::run(&exp, &out, resume.is_some()))?;
+            let (outcome, outputs) = (ended.outcome, ended.outputs);
+            println!("\n{}", outputs.tables);
+            println!("outputs: {}", out.display());
+            for f in &outputs.files {
+                println!("  {}", out.join(f).display());
+            }
+            Ok(match outcome {
+                Outcome::Complete => ExitCode::SUCCESS,
+                Outcome::Failed(why) => {
+                    eprintln!("temper: the experiment failed: {why}");
+                    ExitCode::FAILURE
+                }
+                Outcome::Interrupted => {
+                    eprintln!(
+                        "temper: interrupted; every process stopped, the journal keeps what finished"
+                    );
+                    ExitCode::from(130)
+                }
+            })
+        }
+        Command::Report { dir } => {
+            let exp = Experiment::load(&dir.join("experiment.toml"))?;
+            println!("{}", reports::write_outputs(&dir, &exp)?.tables);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Perceive { file } => {
+            let pcd = temper_perception::pcd::read_pcd_file(&file)?;
+            let c = &pcd.cloud;
+            let scene = temper_perception::perceive(
+                c.points(),
+                c.width(),
+                c.height(),
+                &temper_perception::PerceptionConfig::default(),
+            )
+            .map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+            println!(
+                "{}: {}×{} points ({:?})",
+                file.display(),
+                c.width(),
+                c.height(),
+                pcd.encoding
+            );
+            print!("{}", temper_perception::describe(&scene));
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Fixtures { out } => {
+            let generated_by =
+                temper_orchestrator::tools::fixtures::regeneration_command(out.as_deref());
+            let dir = out.unwrap_or_else(|| {
+                PathBuf::from(temper_orchestrator::tools::fixtures::DEFAULT_DIR)
+            });
+            println!("temper: generating the S0 fixtures in {}", dir.display());
+            for (built, path) in
+                temper_orchestrator::tools::fixtures::write_all(&dir, &generated_by)?
+            {
+                println!(
+                    "  {}",
+                    temper_orchestrator::tools::fixtures::summary_line(&built, &path)
+                );
+            }
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Capture {
+            pcd,
+            domain,
+            rig,
+            present,
+            encoding,
+        } => {
+            let encoding = match encoding.as_str() {
+                "ascii" => temper_perception::pcd::DataEncoding::Ascii,
+                "binary" => temper_perception::pcd::DataEncoding::Binary,
+                "binary-compressed" => temper_perception::pcd::DataEncoding::BinaryCompressed,
+                other => anyhow::bail!(
+                    "unknown PCD encoding `{other}`: use ascii, binary or binary-compressed"
+                ),
+            };
+            let present = match present.as_deref() {
+                None => None,
+                Some(name) => Some((
+                    temper_protocol::s0_world::ObjectKind::ALL
+                        .into_iter()
+                        .find(|k| k.name() == name)
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("unknown object `{name}`: use cube, pin or ball")
+                        })?,
+                    1,
+                )),
+            };
+            let req = temper_orchestrator::tools::capture::CaptureRequest {
+                domain: &domain,
+                rig: &rig,
+                present,
+                encoding,
+                timeout: std::time::Duration::from_secs(20),
+            };
+            let (w, h) = temper_orchestrator::tools::capture::capture(&req, &pcd)?;
+            println!("wrote a {w}×{h} frame of {rig} to {}", pcd.display());
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Cleanup => {
+            let n = deployment::clean_stale_domains();
+            println!("removed {n} leftover iceoryx2 file(s) of crashed runs");
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Rig {
+            action:
+                RigAction::Check {
+                    file,
+                    rig,
+                    bus,
+                    port,
+                },
+        } => {
+            let checks = temper_orchestrator::tools::rig_check::checks_from(
+                &file,
+                rig.as_deref(),
+                bus.as_deref(),
+                port,
+            )?;
+            let mut passed = true;
+            for cfg in &checks {
+                let report = temper_orchestrator::tools::rig_check::check(cfg);
+                print!("{}", report.render());
+                passed &= report.passed();
+            }
+            Ok(if passed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Bench { args } => {
+            let temper = std::env::current_exe()?;
+            Ok(temper_bench::main_with(
+                args,
+                PathBuf::from("results/bench-latency"),
+                Some(temper),
+            ))
+        }
+        Command::Status { dir } => {
+            print!("{}", temper_orchestrator::record::status::status(&dir)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::DefaultExperiment { name } => {
+            let name = name.as_deref().unwrap_or("papers");
+            match temper_orchestrator::experiment::BUILT_IN
+                .iter()
+                .find(|(n, _)| *n == name)
+            {
+                Some((_, text)) => {
+                    print!("{text}");
+                    Ok(ExitCode::SUCCESS)
+                }
+                None => anyhow::bail!(
+                    "no built-in experiment `{name}`: there are {}",
+                    temper_orchestrator::experiment::BUILT_IN
+                        .map(|(n, _)| n)
+                        .join(", ")
+                ),
+            }
+        }
+    }
+}
