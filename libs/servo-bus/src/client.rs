@@ -197,7 +197,7 @@ impl BusClient {
             _ => self.sync_write_goals(ids, goals)?,
         }
         let s = self.cfg.settle;
-        let waited = planned + Duration::from_secs_f64(s.timeout_s);
+        let waited = planned + s.timeout_s.duration();
         let deadline = Instant::now() + waited;
         let mut last: Option<Vec<ServoState>> = None;
         loop {

@@ -4,6 +4,7 @@
 use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
+use temper_protocol::Seconds;
 
 use crate::protocol::Protocol;
 use crate::table::Addresses;
@@ -37,7 +38,7 @@ pub struct Settle {
     /// Time between two reads of the present positions, ms.
     pub poll_ms: u64,
     /// Longest a motion may take beyond its planned duration, s.
-    pub timeout_s: f64,
+    pub timeout_s: Seconds,
     /// A servo that stopped short of its goal with a load below this did not move for no
     /// reason: it is stuck. At or above it, something blocks it (a coin, an object).
     pub stall_load: u16,
@@ -48,7 +49,7 @@ impl Default for Settle {
         Self {
             tolerance_counts: 10,
             poll_ms: 10,
-            timeout_s: 5.0,
+            timeout_s: Seconds::lit(5.0),
             stall_load: 20,
         }
     }
@@ -117,12 +118,6 @@ impl BusConfig {
                 format!("must be 1–1000, is {}", s.poll_ms),
             ));
         }
-        if Duration::try_from_secs_f64(s.timeout_s).is_err() || s.timeout_s <= 0.0 {
-            return Err(bad(
-                "settle.timeout_s",
-                format!("must be a positive number of seconds, is {}", s.timeout_s),
-            ));
-        }
         Ok(())
     }
 
@@ -147,7 +142,7 @@ mod tests {
         let c: BusConfig = serde_json::from_str(
             r#"{"port":"/dev/pts/4","baud":1000000,"protocol":2,"addresses":{"goal_position":116,"present_position":132,"position_bytes":4}}"#,
         )
-        .unwrap_or_default();
+        .unwrap();
         assert_eq!((c.port.as_str(), c.protocol), ("/dev/pts/4", Protocol::V2));
         assert!(serde_json::from_str::<BusConfig>(r#"{"protocol":3}"#).is_err());
         assert!(serde_json::from_str::<BusConfig>(r#"{"prot":1}"#).is_err());
@@ -159,11 +154,25 @@ mod tests {
             c.validate().map_err(|e| e.to_string()),
             Err("dynamixel bus `retries`: must be 0 or 1 (no retry storms), is 3".into())
         );
-        c.retries = 0;
-        c.settle.timeout_s = f64::NAN;
-        assert!(c.validate().is_err());
         c = BusConfig::default();
         c.addresses.present_load = 37;
         assert!(c.validate().is_err());
+    }
+
+    #[test]
+    fn a_settle_timeout_out_of_bounds_is_refused_at_parse_naming_the_bound() {
+        for (value, bound) in [
+            ("1e20", "beyond the bound of 1000000 s"),
+            ("0", "must be more than 0 s"),
+            ("-1", "must be more than 0 s"),
+        ] {
+            let json = format!(r#"{{"settle":{{"timeout_s":{value}}}}}"#);
+            let e = serde_json::from_str::<BusConfig>(&json)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(bound), "{json}: {e}");
+        }
+        let c: BusConfig = serde_json::from_str(r#"{"settle":{"timeout_s":0.5}}"#).unwrap();
+        assert_eq!(c.settle.timeout_s.duration(), Duration::from_millis(500));
     }
 }
