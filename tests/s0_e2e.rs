@@ -182,13 +182,16 @@ fn every_s0_rig_actor_is_its_own_process_and_ctrl_c_leaves_nothing() {
 fn live_pairs_come_from_algorithm_1_on_what_perception_sees() {
     // pair_source = "live": grasp planning runs Algorithm 1 and the feasibility filter on the
     // edge cloud perception publishes for the run's first frame; the run learns on those pairs.
+    // The planner waits half the reply timeout for that first edge cloud: the default 5 s is
+    // short for a debug build on a loaded two-core machine running three rigs at once.
     let dir = scratch("s0-live");
     let exp = dir.join("live.toml");
     std::fs::write(
         &exp,
         "name = \"s0-live\"\nkind = \"graspability\"\nseed = 5\n\n[graspability]\n\
          objects = [\"cube\"]\nseeds = 1\npair_source = \"live\"\nresolution = [320, 240]\n\n\
-         [[graspability.methods]]\nmethod = \"M3\"\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n",
+         [[graspability.methods]]\nmethod = \"M3\"\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n\n\
+         [timeouts]\nreply_s = 30.0\n",
     )
     .unwrap();
     let mut cmd = temper();
