@@ -14,6 +14,14 @@ use serde::{Deserialize, Serialize};
 /// The longest duration a config may name: 10⁶ s, about 11.6 days.
 pub const MAX_SECONDS: f64 = 1.0e6;
 
+/// Values a positive [`Seconds`] field refuses, as JSON or TOML numbers, each with a piece of
+/// the message that says its bound: what every config's tests feed its duration fields.
+pub const OUT_OF_BOUNDS: [(&str, &str); 3] = [
+    ("1e20", "beyond the bound of 1000000 s"),
+    ("0", "must be more than 0 s"),
+    ("-1", "must be more than 0 s"),
+];
+
 /// A value that is no duration a config may hold.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum SecondsError {

@@ -209,11 +209,7 @@ mod tests {
     #[test]
     fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
         for field in ["connect_timeout_s", "reply_timeout_s"] {
-            for (value, bound) in [
-                ("1e20", "beyond the bound of 1000000 s"),
-                ("0", "must be more than 0 s"),
-                ("-1", "must be more than 0 s"),
-            ] {
+            for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
                 let json = format!(r#"{{"{field}":{value}}}"#);
                 let e = serde_json::from_str::<Config>(&json)
                     .unwrap_err()

@@ -214,11 +214,7 @@ mod tests {
             serde_json::from_str(r#"{"connect_timeout_s":2.5,"scene":{"table":{"seed":7}}}"#)
                 .unwrap();
         assert_eq!((c.connect_timeout_s.get(), c.scene.table.seed), (2.5, 7));
-        for (value, bound) in [
-            ("1e20", "beyond the bound of 1000000 s"),
-            ("0", "must be more than 0 s"),
-            ("-1", "must be more than 0 s"),
-        ] {
+        for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
             let json = format!(r#"{{"connect_timeout_s":{value}}}"#);
             let e = serde_json::from_str::<ActorConfig>(&json)
                 .unwrap_err()

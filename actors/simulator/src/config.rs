@@ -116,11 +116,7 @@ mod tests {
 
     #[test]
     fn a_bad_cycle_is_refused_at_parse_naming_the_bound() {
-        for (cycle, bound) in [
-            ("1e20", "beyond the bound of 1000000 s"),
-            ("0", "must be more than 0 s"),
-            ("-1", "must be more than 0 s"),
-        ] {
+        for (cycle, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
             let json = format!(r#"{{"smart_camera":{{"cycle_s":{cycle}}}}}"#);
             let e = parse(&json).map_or_else(|e| e.to_string(), |_| String::new());
             assert!(e.contains(bound), "cycle_s {cycle}: {e}");

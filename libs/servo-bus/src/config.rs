@@ -161,11 +161,7 @@ mod tests {
 
     #[test]
     fn a_settle_timeout_out_of_bounds_is_refused_at_parse_naming_the_bound() {
-        for (value, bound) in [
-            ("1e20", "beyond the bound of 1000000 s"),
-            ("0", "must be more than 0 s"),
-            ("-1", "must be more than 0 s"),
-        ] {
+        for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
             let json = format!(r#"{{"settle":{{"timeout_s":{value}}}}}"#);
             let e = serde_json::from_str::<BusConfig>(&json)
                 .unwrap_err()

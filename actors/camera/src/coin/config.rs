@@ -176,11 +176,7 @@ mod tests {
 
     #[test]
     fn a_bad_answer_timeout_is_refused_at_parse_naming_the_bound() {
-        for (t, bound) in [
-            ("1e20", "beyond the bound of 1000000 s"),
-            ("0", "must be more than 0 s"),
-            ("-1", "must be more than 0 s"),
-        ] {
+        for (t, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
             let json = format!(r#"{{"answer_timeout_s":{t}}}"#);
             let e = serde_json::from_str::<UdpConfig>(&json)
                 .unwrap_err()

@@ -220,11 +220,7 @@ mod tests {
     #[test]
     fn the_sim_sources_timeouts_are_seconds_refused_at_parse_naming_the_bound() {
         for field in ["connect_timeout_s", "reply_timeout_s"] {
-            for (v, bound) in [
-                ("1e20", "beyond the bound of 1000000 s"),
-                ("0", "must be more than 0 s"),
-                ("-1", "must be more than 0 s"),
-            ] {
+            for (v, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
                 let json = format!(r#"{{"{field}":{v}}}"#);
                 let e = serde_json::from_str::<DepthConfig>(&json)
                     .unwrap_err()
