@@ -91,6 +91,35 @@ pub(crate) enum Command {
         /// A built-in experiment's name.
         name: Option<String>,
     },
+    /// Serve a lab's orchestrator on this host: register, then start the processes it asks
+    /// for (their control loops stay on this host), until SIGINT or SIGTERM.
+    Agent {
+        /// The orchestrator's endpoint, `tcp/<ip>:<port>` (its `[cluster] listen`); repeat for
+        /// several.
+        #[arg(long, required = true, value_parser = parse_endpoint)]
+        connect: Vec<temper_cluster::Endpoint>,
+        /// This host's name in the lab (what rigs' `host = "…"` names).
+        #[arg(long)]
+        name: String,
+        /// What this host offers, comma-separated (`sim,cyton`): rigs with `labels` go to a
+        /// host that has them all.
+        #[arg(long, value_delimiter = ',')]
+        labels: Vec<String>,
+        /// The lab's name (the experiment's `[cluster] lab`).
+        #[arg(long, default_value = "temper")]
+        lab: String,
+        /// The link lease, s: the orchestrator unheard of this long is gone, and what this
+        /// agent started is stopped.
+        #[arg(long, default_value_t = 1.0)]
+        lease_s: f64,
+        /// Where the files of the processes it runs are kept (default: a folder under the
+        /// temporary directory, named for the host).
+        #[arg(long)]
+        work_dir: Option<PathBuf>,
+        /// Claim another protocol version, as a build of other sources would (interop tests).
+        #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
+        as_protocol_version: u32,
+    },
     /// Run one actor process (the orchestrator starts these; a lab host may start them by hand).
     Actor {
         /// Which actor: simulator, gripper-driver, arm-driver, camera, perception,
@@ -139,6 +168,11 @@ pub(crate) enum RigAction {
         #[arg(long)]
         port: Option<String>,
     },
+}
+
+fn parse_endpoint(s: &str) -> Result<temper_cluster::Endpoint, String> {
+    s.parse()
+        .map_err(|e: temper_cluster::EndpointError| e.to_string())
 }
 
 fn parse_kind(name: &str) -> Result<ActorKind, String> {

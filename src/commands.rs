@@ -4,6 +4,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
+use temper_orchestrator::cluster::agent::{self as cluster_agent, AgentError, AgentOptions};
 use temper_orchestrator::deployment::{self, Outcome};
 use temper_orchestrator::experiment::Experiment;
 use temper_orchestrator::reports;
@@ -30,6 +31,28 @@ fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
 
 pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
     match command {
+        Command::Agent {
+            connect,
+            name,
+            labels,
+            lab,
+            lease_s,
+            work_dir,
+            as_protocol_version,
+        } => agent(AgentOptions {
+            connect,
+            work_dir: work_dir
+                .unwrap_or_else(|| std::env::temp_dir().join(format!("temper-agent-{name}"))),
+            name,
+            labels,
+            real_rigs: Vec::new(),
+            lab,
+            lease: temper_protocol::Seconds::new(lease_s)
+                .map_err(|e| anyhow::anyhow!("--lease-s: {e}"))?
+                .duration(),
+            protocol_version: as_protocol_version,
+            instance: AgentOptions::new_instance(),
+        }),
         Command::Actor {
             kind,
             domain,
@@ -261,5 +284,27 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 ),
             }
         }
+    }
+}
+
+/// `temper agent`: exit 0 on SIGINT or SIGTERM, 2 when the orchestrator refused this host.
+fn agent(opts: AgentOptions) -> anyhow::Result<ExitCode> {
+    temper_cluster::settings::check_name(&opts.name).map_err(|e| anyhow::anyhow!("--name {e}"))?;
+    temper_cluster::settings::check_name(&opts.lab).map_err(|e| anyhow::anyhow!("--lab {e}"))?;
+    if let Some(e) = opts.connect.iter().find(|e| e.is_unspecified()) {
+        anyhow::bail!("--connect {e}: an agent dials the orchestrator's own address, not 0.0.0.0");
+    }
+    // zenoh needs tokio's multi-thread scheduler; one worker is enough for an agent.
+    let runtime = tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(1)
+        .enable_all()
+        .build()?;
+    match runtime.block_on(cluster_agent::run(opts)) {
+        Ok(()) => Ok(ExitCode::SUCCESS),
+        Err(e @ AgentError::Refused { .. }) => {
+            eprintln!("temper: error: {e}");
+            Ok(ExitCode::from(2))
+        }
+        Err(AgentError::Cluster(e)) => Err(e),
     }
 }

@@ -22,13 +22,16 @@
 //! - [`reports`]: shared statistics, then one module per paper (`graspability` for S0, `coin`
 //!   for S1), the leases' and the faults' sections; figures take temper-plot's font and palette.
 //! - [`tools`]: `temper rig check`, `temper fixtures` and `temper capture`.
+//! - [`cluster`]: a lab of several hosts: `temper agent`, the orchestrator's side of it, and
+//!   the placement of rigs on hosts.
 //!
 //! Dependencies beyond the workspace's common set: **indicatif** for the progress display,
 //! **temper-servo-bus** for `temper rig check`, **serde_path_to_error** for the field an error
-//! of the experiment file names.
+//! of the experiment file names, **temper-cluster** (zenoh) for the hosts of a lab.
 
 #![warn(missing_docs)]
 
+pub mod cluster;
 pub mod deployment;
 pub mod experiment;
 pub mod record;

@@ -1,6 +1,8 @@
 //! Helpers of the end-to-end tests: start real `temper` processes and always clean up.
 #![allow(dead_code)]
 
+pub mod hosts;
+
 use std::os::unix::process::CommandExt;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};

@@ -2,10 +2,15 @@
 
 use tracing_subscriber::EnvFilter;
 
+/// Warnings and errors, but zenoh's only when they are errors: its warnings are about
+/// settings temper makes on purpose (no gossip scouting between regions).
+pub const DEFAULT_FILTER: &str = "warn,zenoh=error,zenoh_transport=error";
+
 /// Installs the global subscriber (once; later calls are no-ops). Also quiets iceoryx2's own
 /// logger to errors unless `IOX2_LOG_LEVEL` says otherwise.
 pub fn init() {
-    let filter = EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new("warn"));
+    let filter =
+        EnvFilter::try_from_default_env().unwrap_or_else(|_| EnvFilter::new(DEFAULT_FILTER));
     let _ = tracing_subscriber::fmt()
         .with_env_filter(filter)
         .with_writer(std::io::stderr)

@@ -11,7 +11,8 @@ use temper_runtime::shutdown::Shutdown;
 use temper_runtime::{Actor, ActorArgs, Flow, RuntimeError};
 use tokio::sync::mpsc::UnboundedSender;
 
-/// A message from the data plane's processes.
+/// A message from the data plane's processes, on this host or (in a lab of several hosts)
+/// through their agents.
 #[derive(Debug)]
 pub enum Inbound {
     /// A learner's report.
@@ -20,6 +21,21 @@ pub enum Inbound {
     Heartbeat(Heartbeat),
     /// A control message that did not decode (named, never dropped silently).
     Malformed(String),
+    /// A report of a process on another host, with the learner's checkpoint as it stood.
+    Remote {
+        /// The host.
+        host: String,
+        /// The process-table id of the learner that sent it, when its agent knows it.
+        from: Option<usize>,
+        /// The report.
+        report: Report,
+        /// The learner's checkpoint file.
+        checkpoint: Option<Vec<u8>>,
+    },
+    /// Process `id` (on another host) sent a heartbeat.
+    Beat(usize),
+    /// Hosts joining, refused, lost; answers to start requests.
+    Cluster(crate::cluster::ClusterEvent),
 }
 
 /// The running control-plane thread.

@@ -1,9 +1,14 @@
 //! Starting actor processes (`temper actor <kind> …` of this very binary) and stopping them.
 
 use std::collections::BTreeMap;
+use std::os::unix::process::ExitStatusExt;
+use std::path::{Path, PathBuf};
 use std::process::{ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
+use temper_cluster::wire::{Answer, Request, StartProcess};
+
+use crate::cluster::Requests;
 use temper_protocol::control::ActorKind;
 use temper_runtime::placement;
 use tokio::sync::mpsc::UnboundedSender;
@@ -24,23 +29,33 @@ pub enum Purpose {
     SelfTest(String),
 }
 
-/// How a process runs: its spin budget and the CPUs it may use.
+/// How a process runs: its spin budget, the CPUs it may use, and its host.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct Placement {
     /// `temper actor --spin-us`: how long it spins on an input before it blocks.
     pub spin_us: u64,
     /// The CPUs it may run on (its affinity mask); empty: any.
     pub cpus: Vec<usize>,
+    /// The host whose agent runs it; None: this host.
+    pub host: Option<String>,
 }
 
 impl Placement {
-    /// On `cpus`, with no spin.
-    pub fn on(cpus: &[usize]) -> Self {
+    /// On `cpus` of `host`, with no spin.
+    pub fn on(cpus: &[usize], host: Option<&str>) -> Self {
         Self {
             spin_us: 0,
             cpus: cpus.to_vec(),
+            host: host.map(str::to_string),
         }
     }
+}
+
+/// The agents of other hosts, for processes placed there.
+struct Remote {
+    requests: Requests,
+    /// The output folder: files under it that a remote process reads travel with its start.
+    out: PathBuf,
 }
 
 /// The affinity set of a rig's `cpus`: each must be one this machine lets temper run on.
@@ -66,8 +81,10 @@ pub struct Proc {
     pub kind: ActorKind,
     /// What it is for.
     pub purpose: Purpose,
-    /// OS pid.
+    /// OS pid (on its host; 0 until a remote host has answered its start).
     pub pid: u32,
+    /// The host it runs on; None: this one.
+    pub host: Option<String>,
     /// When it was started or last sent a heartbeat.
     pub last_heard: Instant,
     /// Whether it has sent a heartbeat yet (it is still starting until then).
@@ -82,14 +99,16 @@ impl Proc {
         }
     }
 
-    /// "camera on rig0 (pid 123)".
+    /// "camera on rig0 (pid 123)", "… (pid 123 on host A)".
     pub fn describe(&self) -> String {
+        let pid = match &self.host {
+            None => format!("pid {}", self.pid),
+            Some(h) => format!("pid {} on host {h}", self.pid),
+        };
         match &self.purpose {
-            Purpose::Rig(rig) => format!("{} on {rig} (pid {})", self.kind, self.pid),
-            Purpose::Learner { run, rig } => {
-                format!("learner of run #{run} on {rig} (pid {})", self.pid)
-            }
-            Purpose::SelfTest(rig) => format!("self-test of {rig} (pid {})", self.pid),
+            Purpose::Rig(rig) => format!("{} on {rig} ({pid})", self.kind),
+            Purpose::Learner { run, rig } => format!("learner of run #{run} on {rig} ({pid})"),
+            Purpose::SelfTest(rig) => format!("self-test of {rig} ({pid})"),
         }
     }
 }
@@ -101,6 +120,7 @@ pub struct Processes {
     procs: BTreeMap<usize, Proc>,
     next_id: usize,
     exits: UnboundedSender<(usize, ExitStatus)>,
+    remote: Option<Remote>,
 }
 
 impl Processes {
@@ -111,11 +131,42 @@ impl Processes {
             procs: BTreeMap::new(),
             next_id: 0,
             exits,
+            remote: None,
         }
     }
 
+    /// Lets processes be placed on other hosts, through `requests`; `out` is the output
+    /// folder, whose files a remote process reads travel with its start.
+    pub fn with_hosts(&mut self, requests: Requests, out: &Path) {
+        self.remote = Some(Remote {
+            requests,
+            out: out.to_path_buf(),
+        });
+    }
+
+    /// A new entry of the table.
+    fn insert(
+        &mut self,
+        kind: ActorKind,
+        purpose: Purpose,
+        pid: u32,
+        host: Option<String>,
+    ) -> &Proc {
+        let id = self.next_id;
+        self.next_id += 1;
+        self.procs.entry(id).or_insert(Proc {
+            id,
+            kind,
+            purpose,
+            pid,
+            host,
+            last_heard: Instant::now(),
+            started: false,
+        })
+    }
+
     /// Starts `temper actor <kind> --domain … --rig <rig> --config <json> --spin-us …`, on
-    /// the placement's CPUs.
+    /// the placement's CPUs of its host (another host's agent starts it in its own domain).
     pub fn spawn(
         &mut self,
         kind: ActorKind,
@@ -124,6 +175,9 @@ impl Processes {
         placement: &Placement,
         purpose: Purpose,
     ) -> anyhow::Result<&Proc> {
+        if let Some(host) = &placement.host {
+            return self.spawn_remote(host, kind, rig, config_json, placement, purpose);
+        }
         let exe = std::env::current_exe()?;
         let mut cmd = tokio::process::Command::new(exe);
         if !placement.cpus.is_empty() {
@@ -160,7 +214,6 @@ impl Processes {
             .id()
             .ok_or_else(|| anyhow::anyhow!("{kind} for {rig} exited at once"))?;
         let id = self.next_id;
-        self.next_id += 1;
         let tx = self.exits.clone();
         tokio::spawn(async move {
             if let Ok(status) = child.wait().await {
@@ -168,15 +221,96 @@ impl Processes {
             }
         });
         tracing::debug!("started {kind} for {rig}: pid {pid}");
-        let p = self.procs.entry(id).or_insert(Proc {
-            id,
+        Ok(self.insert(kind, purpose, pid, None))
+    }
+
+    /// Asks `host`'s agent to start the process; its pid comes with the answer
+    /// ([`Processes::answered`]). Files of the output folder the config names travel along.
+    fn spawn_remote(
+        &mut self,
+        host: &str,
+        kind: ActorKind,
+        rig: &str,
+        config_json: &str,
+        placement: &Placement,
+        purpose: Purpose,
+    ) -> anyhow::Result<&Proc> {
+        let remote = self.remote.as_ref().ok_or_else(|| {
+            anyhow::anyhow!(
+                "{kind} for {rig} is placed on host {host}, but this run has no cluster"
+            )
+        })?;
+        let config: serde_json::Value = serde_json::from_str(config_json)?;
+        let (files, checkpoint) = files_to_ship(&config, &remote.out)?;
+        let start = StartProcess {
+            id: self.next_id as u64,
             kind,
-            purpose,
-            pid,
-            last_heard: Instant::now(),
-            started: false,
-        });
-        Ok(p)
+            rig: rig.to_string(),
+            config_json: config_json.to_string(),
+            spin_us: placement.spin_us,
+            cpus: placement.cpus.clone(),
+            out_dir: remote.out.display().to_string(),
+            files,
+            checkpoint,
+        };
+        remote.requests.send(host, Request::Start(start));
+        tracing::debug!("asked host {host} to start {kind} for {rig}");
+        Ok(self.insert(kind, purpose, 0, Some(host.to_string())))
+    }
+
+    /// A host answered the start of process `id`: its pid, or why it did not start (then
+    /// the process counts as exited with code 127, as a shell says of a command it cannot
+    /// run, and the reason is returned).
+    pub fn answered(&mut self, id: usize, answer: Answer) -> Option<String> {
+        match answer {
+            Answer::Started { pid } => {
+                if let Some(p) = self.procs.get_mut(&id) {
+                    p.pid = pid;
+                }
+                None
+            }
+            Answer::Failed(why) => {
+                let _ = self.exits.send((id, ExitStatus::from_raw(127 << 8)));
+                Some(why)
+            }
+            Answer::Signalled => None,
+        }
+    }
+
+    /// The processes running on `host`.
+    pub fn on_host(&self, host: &str) -> Vec<usize> {
+        self.running()
+            .filter(|p| p.host.as_deref() == Some(host))
+            .map(|p| p.id)
+            .collect()
+    }
+
+    /// Forgets every process of `host` (the host is lost, and with it whatever ran there);
+    /// returns them. An exit that still arrives for one of them is ignored.
+    pub fn forget_host(&mut self, host: &str) -> Vec<Proc> {
+        self.on_host(host)
+            .into_iter()
+            .filter_map(|id| self.procs.remove(&id))
+            .collect()
+    }
+
+    /// Sends `signal` to process `p`, here or through its host's agent.
+    fn send_signal(&self, p: &Proc, signal: i32) {
+        match (&p.host, &self.remote) {
+            (None, _) => {
+                // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid
+                // signal.
+                unsafe { libc::kill(p.pid as i32, signal) };
+            }
+            (Some(host), Some(remote)) => remote.requests.send(
+                host,
+                Request::Signal {
+                    id: p.id as u64,
+                    signal,
+                },
+            ),
+            (Some(_), None) => {}
+        }
     }
 
     /// Records an exit: the process leaves the table; returns it (None if it was not in it).
@@ -224,16 +358,14 @@ impl Processes {
             .running()
             .filter(|p| matches!(&p.purpose, Purpose::Learner { run: r, .. } if *r == run))
         {
-            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
-            unsafe { libc::kill(p.pid as i32, signal) };
+            self.send_signal(p, signal);
         }
     }
 
     /// Sends `signal` to process `id` if it is still running.
     pub fn signal(&self, id: usize, signal: i32) {
         if let Some(p) = self.procs.get(&id) {
-            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
-            unsafe { libc::kill(p.pid as i32, signal) };
+            self.send_signal(p, signal);
         }
     }
 
@@ -245,8 +377,7 @@ impl Processes {
     /// Sends `signal` to every running process.
     pub fn signal_all(&self, signal: i32) {
         for p in self.running() {
-            // SAFETY: kill() with a pid we spawned and have not yet reaped, and a valid signal.
-            unsafe { libc::kill(p.pid as i32, signal) };
+            self.send_signal(p, signal);
         }
     }
 
@@ -273,18 +404,82 @@ impl Processes {
                         );
                     }
                     self.signal_all(libc::SIGKILL);
+                    // A local process's exit always comes once it is killed; a remote one's
+                    // comes while its host is reachable, so those are waited for a grace more.
+                    let deadline = tokio::time::Instant::now() + grace;
                     while self.running().next().is_some() {
-                        match exits.recv().await {
-                            Some((id, status)) => {
+                        let remote_only = self.running().all(|p| p.host.is_some());
+                        let next = if remote_only {
+                            tokio::time::timeout_at(deadline, exits.recv()).await
+                        } else {
+                            Ok(exits.recv().await)
+                        };
+                        match next {
+                            Ok(Some((id, status))) => {
                                 self.exited(id, status);
                             }
-                            None => break,
+                            Ok(None) => break,
+                            Err(_) => {
+                                for p in self.running() {
+                                    tracing::warn!(
+                                        "{}: its host never reported its exit",
+                                        p.describe()
+                                    );
+                                }
+                                self.procs.clear();
+                            }
                         }
                     }
                 }
             }
         }
     }
+}
+
+/// Files to send with a start (relative path, bytes), and a learner's checkpoint path.
+type Shipped = (Vec<(String, Vec<u8>)>, Option<String>);
+
+/// The files under `out` that `config` names (a file, or each file of a folder), relative to
+/// `out` with their bytes; and the learner's checkpoint file (`lease.checkpoint`), relative,
+/// which is shipped when it exists and comes back with every report.
+fn files_to_ship(config: &serde_json::Value, out: &Path) -> anyhow::Result<Shipped> {
+    fn strings<'v>(v: &'v serde_json::Value, into: &mut Vec<&'v str>) {
+        match v {
+            serde_json::Value::String(s) => into.push(s),
+            serde_json::Value::Array(a) => a.iter().for_each(|v| strings(v, into)),
+            serde_json::Value::Object(o) => o.values().for_each(|v| strings(v, into)),
+            _ => {}
+        }
+    }
+    let mut paths = Vec::new();
+    strings(config, &mut paths);
+    let relative =
+        |p: &Path| -> Option<String> { Some(p.strip_prefix(out).ok()?.to_str()?.to_string()) };
+    let mut files = Vec::new();
+    for path in paths.iter().map(Path::new).filter(|p| p.starts_with(out)) {
+        let mut add = |p: &Path| -> anyhow::Result<()> {
+            if let Some(rel) = relative(p)
+                && p.is_file()
+                && !files.iter().any(|(r, _)| *r == rel)
+            {
+                files.push((rel, std::fs::read(p)?));
+            }
+            Ok(())
+        };
+        if path.is_dir() {
+            for entry in std::fs::read_dir(path)? {
+                add(&entry?.path())?;
+            }
+        } else {
+            add(path)?;
+        }
+    }
+    let checkpoint = config
+        .get("lease")
+        .and_then(|l| l.get("checkpoint"))
+        .and_then(serde_json::Value::as_str)
+        .and_then(|c| relative(Path::new(c)));
+    Ok((files, checkpoint))
 }
 
 /// Waits until none of `pids` is alive (or a zombie), up to `limit`.

@@ -70,12 +70,18 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<E
                 done: finished_before.contains(s.run_id()),
             })
             .collect(),
-        procs: Processes::new(domain.prefix(), exit_tx),
+        procs: Processes::new(domain.prefix(), exit_tx.clone()),
         exits,
         inbound,
         control: None,
+        cluster: None,
+        lost_hosts: Default::default(),
     };
-    let ran = match CatchUnwind(Box::pin(live.stages(exp, out, &domain, in_tx))).await {
+    let sinks = crate::cluster::Sinks {
+        exits: exit_tx,
+        inbound: in_tx.clone(),
+    };
+    let ran = match CatchUnwind(Box::pin(live.stages(exp, out, &domain, in_tx, sinks))).await {
         Ok(ran) => ran,
         Err(panic) => Err(anyhow::anyhow!("the orchestrator panicked: {panic}")),
     };
@@ -86,6 +92,9 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<E
         Err(e) => format!("failed: {e:#}"),
     };
     let ended = live.end(exp, status).await;
+    if let Some(c) = live.cluster.take() {
+        c.close().await;
+    }
     clean(&domain);
     let outputs = reports::write_outputs(out, exp);
     match (ran, ended, outputs) {
@@ -178,6 +187,10 @@ struct Live {
     exits: UnboundedReceiver<(usize, ExitStatus)>,
     inbound: UnboundedReceiver<Inbound>,
     control: Option<ControlPlane>,
+    /// The lab's other hosts, when the experiment has a `[cluster]`.
+    cluster: Option<crate::cluster::Cluster>,
+    /// Hosts lost and not yet back.
+    lost_hosts: std::collections::BTreeMap<String, std::time::Instant>,
 }
 
 impl Live {
@@ -190,8 +203,19 @@ impl Live {
         out: &Path,
         domain: &Domain,
         reports: tokio::sync::mpsc::UnboundedSender<Inbound>,
+        sinks: crate::cluster::Sinks,
     ) -> anyhow::Result<Outcome> {
         self.control = Some(ControlPlane::start(domain.prefix(), reports)?);
+        let hosts = match &exp.cluster {
+            Some(settings) => {
+                let cluster = crate::cluster::Cluster::start(settings, sinks).await?;
+                self.procs
+                    .with_hosts(cluster.requests(), &std::path::absolute(out)?);
+                self.cluster = Some(cluster);
+                self.place_rigs(exp, settings).await?
+            }
+            None => Default::default(),
+        };
         let mut outcome = Outcome::Complete;
         for kind in exp.kinds() {
             let stage = Stage {
@@ -201,6 +225,7 @@ impl Live {
                 runs: (0..self.runs.len())
                     .filter(|&i| self.runs[i].spec.kind() == kind && !self.runs[i].done)
                     .collect(),
+                hosts: &hosts,
             };
             let io = Io {
                 procs: &mut self.procs,
@@ -208,6 +233,7 @@ impl Live {
                 journal: &mut self.journal,
                 inbound: &mut self.inbound,
                 exits: &mut self.exits,
+                lost_hosts: &mut self.lost_hosts,
             };
             outcome = match crate::supervision::supervise(exp, &stage, &mut self.runs, io).await {
                 Ok(o) => o,
@@ -232,7 +258,7 @@ impl Live {
             .await;
         let stopped = self.control.take().map_or(Ok(()), ControlPlane::stop);
         while let Ok(msg) = self.inbound.try_recv() {
-            if let Inbound::Report(report) = msg {
+            if let Inbound::Report(report) | Inbound::Remote { report, .. } = msg {
                 journal_record(&self.runs, &mut self.seen, &mut self.journal, report)?;
             }
         }
@@ -243,6 +269,79 @@ impl Live {
         })?;
         self.journal.sync()?;
         stopped
+    }
+}
+
+impl Live {
+    /// Waits for the hosts the rigs' placement needs, journaling each host that registers or
+    /// is refused meanwhile; a rig no host has taken by `hosts_s` is an error naming it (and
+    /// nothing has been started).
+    async fn place_rigs(
+        &mut self,
+        exp: &Experiment,
+        settings: &temper_cluster::ClusterSettings,
+    ) -> anyhow::Result<crate::cluster::placement::Placement> {
+        use crate::cluster::ClusterEvent;
+        use tokio::signal::unix::{SignalKind, signal};
+        let deadline = tokio::time::Instant::now() + settings.hosts_s.duration();
+        let mut hosts = std::collections::BTreeMap::new();
+        let (mut sigint, mut sigterm) = (
+            signal(SignalKind::interrupt())?,
+            signal(SignalKind::terminate())?,
+        );
+        loop {
+            match crate::cluster::placement::place(&exp.rigs, &hosts) {
+                Ok(p) => return Ok(p),
+                Err(unplaced) if tokio::time::Instant::now() >= deadline => anyhow::bail!(
+                    "after {} s, no host can take every rig: {unplaced} (hosts up: {})",
+                    settings.hosts_s.get(),
+                    if hosts.is_empty() {
+                        "none".to_string()
+                    } else {
+                        hosts.keys().cloned().collect::<Vec<_>>().join(", ")
+                    }
+                ),
+                Err(_) => {}
+            }
+            let msg = tokio::select! {
+                _ = sigint.recv() => anyhow::bail!("interrupted while waiting for hosts"),
+                _ = sigterm.recv() => anyhow::bail!("terminated while waiting for hosts"),
+                m = tokio::time::timeout_at(deadline, self.inbound.recv()) => match m {
+                    Ok(Some(msg)) => msg,
+                    Ok(None) => anyhow::bail!("the cluster stopped while waiting for hosts"),
+                    Err(_) => continue,
+                },
+            };
+            match msg {
+                Inbound::Cluster(ClusterEvent::Joined(info)) => {
+                    println!(
+                        "temper: host {} joined ({} CPUs, labels [{}])",
+                        info.name,
+                        info.cpus,
+                        info.labels.join(", ")
+                    );
+                    self.journal.append(&Event::HostJoined {
+                        host: info.name.clone(),
+                        labels: info.labels.clone(),
+                        cpus: info.cpus,
+                        temper_version: info.temper_version.clone(),
+                        rejoined: false,
+                    })?;
+                    hosts.insert(info.name.clone(), info);
+                }
+                Inbound::Cluster(ClusterEvent::Refused { peer, why }) => {
+                    println!("temper: refused {peer}: {why}");
+                    self.journal.append(&Event::HostRefused {
+                        peer,
+                        reason: why.to_string(),
+                    })?;
+                }
+                Inbound::Cluster(ClusterEvent::Lost(host)) => {
+                    hosts.remove(&host);
+                }
+                other => tracing::debug!("before the start: {other:?}"),
+            }
+        }
     }
 }
 

@@ -97,6 +97,8 @@ pub(crate) struct Stage<'a> {
     pub domain: &'a str,
     /// Indices into the runs, in plan order.
     pub runs: Vec<usize>,
+    /// The rigs that run on other hosts, and their hosts.
+    pub hosts: &'a crate::cluster::placement::Placement,
 }
 
 /// What supervision reads and writes.
@@ -111,6 +113,8 @@ pub(crate) struct Io<'a> {
     pub inbound: &'a mut mpsc::UnboundedReceiver<Inbound>,
     /// Process exits.
     pub exits: &'a mut mpsc::UnboundedReceiver<(usize, ExitStatus)>,
+    /// Hosts lost and not yet back, and when they were lost (kept from stage to stage).
+    pub lost_hosts: &'a mut std::collections::BTreeMap<String, std::time::Instant>,
 }
 
 /// The rig actors of `kind` for `rig`.

@@ -9,7 +9,9 @@
 //! - `name`, `kind`, `seed`, `output` and the built-in experiments: here;
 //! - `[graspability]` ([`graspability`]) and `[coin]` ([`coin`]): each paper's grid;
 //! - `[[rigs]]` ([`rig`]): a sim rig, or a real one ([`real_rig`]);
-//! - `[timeouts]` ([`timeouts`]), `[supervision]` ([`supervision`]), `[leases]` ([`leases`]).
+//! - `[timeouts]` ([`timeouts`]), `[supervision]` ([`supervision`]), `[leases]` ([`leases`]);
+//! - `[cluster]` ([`temper_cluster::settings`]) and each rig's `host` or `labels`: a lab of
+//!   several hosts (see [`crate::cluster`]).
 
 pub mod coin;
 mod error;
@@ -83,6 +85,10 @@ pub struct Experiment {
     /// How rigs are leased to learners.
     #[serde(default)]
     pub leases: LeaseSettings,
+    /// A lab of several hosts: where the orchestrator listens for `temper agent`s (absent:
+    /// everything runs on this host, and no agent or zenoh session is involved).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<temper_cluster::ClusterSettings>,
 }
 
 /// The experiment kinds.

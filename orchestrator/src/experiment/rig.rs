@@ -66,6 +66,13 @@ pub struct SimRig {
     /// A blocking control loop is fastest with its chain on one core (see Benchmarks).
     #[serde(default)]
     pub cpus: Vec<usize>,
+    /// In a lab of several hosts (`[cluster]`): the host this rig runs on, by its agent's name.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub host: Option<String>,
+    /// Or the labels a host needs to run it (`["sim"]`): the orchestrator places it on a
+    /// matching host with a CPU to spare. Neither: the orchestrator's own host.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub labels: Vec<String>,
 }
 
 /// How a sim rig's gripper driver reaches its servos.
@@ -151,6 +158,15 @@ impl RigSpec {
         match self {
             Self::Sim(r) => &r.cpus,
             Self::Real(r) => &r.cpus,
+        }
+    }
+
+    /// Where it runs in a lab of several hosts: a host by name, labels a host must have, or
+    /// (neither) the orchestrator's own host.
+    pub fn placement(&self) -> (Option<&str>, &[String]) {
+        match self {
+            Self::Sim(r) => (r.host.as_deref(), &r.labels),
+            Self::Real(_) => (None, &[]),
         }
     }
 

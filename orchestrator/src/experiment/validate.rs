@@ -52,6 +52,9 @@ impl Experiment {
                 .validate()?;
         }
         self.validate_rigs()?;
+        if let Some(c) = &self.cluster {
+            c.validate().map_err(|e| Invalid::File(e.to_string()))?;
+        }
         self.supervision.validate()
     }
 
@@ -87,6 +90,34 @@ impl Experiment {
                             id,
                             "`servo_bus = \"emulated-dynamixel\"` needs `realtime = false` (the \
                              emulated servos answer at once)",
+                        ));
+                    }
+                    let remote = sim.host.is_some() || !sim.labels.is_empty();
+                    if remote && self.cluster.is_none() {
+                        return Err(Invalid::rig(
+                            id,
+                            "`host` and `labels` place a rig on another host: they need a \
+                             [cluster] section",
+                        ));
+                    }
+                    if sim.host.is_some() && !sim.labels.is_empty() {
+                        return Err(Invalid::rig(
+                            id,
+                            "give `host` (this host) or `labels` (any host that has them), not both",
+                        ));
+                    }
+                    if let Some(Err(why)) = sim
+                        .host
+                        .as_deref()
+                        .map(temper_cluster::settings::check_name)
+                    {
+                        return Err(Invalid::rig(id, format!("`host`: {why}")));
+                    }
+                    if remote && sim.servo_bus == ServoBusKind::EmulatedDynamixel {
+                        return Err(Invalid::rig(
+                            id,
+                            "an emulated Dynamixel bus runs on the orchestrator's host only: \
+                             drop `host`/`labels` or use `servo_bus = \"sim\"`",
                         ));
                     }
                     if !(sim.timing_scale > 0.0 && sim.timing_scale.is_finite()) {

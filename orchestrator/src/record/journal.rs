@@ -114,6 +114,9 @@ pub enum Event {
         /// The object a sim rig had before this lease swapped it.
         #[serde(default, skip_serializing_if = "Option::is_none")]
         swapped_from: Option<String>,
+        /// The host the rig and the lease's learner run on (absent: the orchestrator's).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
     },
     /// A lease ended: its quantum was used (`quantum`) or its run finished (`finished`).
     LeaseEnded {
@@ -166,6 +169,43 @@ pub enum Event {
         finished: usize,
         /// Bytes of a torn last line that were cut before appending.
         torn_bytes: u64,
+    },
+    /// A host's agent registered (again, after it was lost, when `rejoined`).
+    HostJoined {
+        /// Its name.
+        host: String,
+        /// Its labels.
+        labels: Vec<String>,
+        /// Its CPUs.
+        cpus: u32,
+        /// Its temper build.
+        temper_version: String,
+        /// It had been lost before.
+        rejoined: bool,
+    },
+    /// A peer that tried to register was refused.
+    HostRefused {
+        /// Who it said it was.
+        peer: String,
+        /// Why.
+        reason: String,
+    },
+    /// A host was lost: it died or its link outlived the cluster's lease.
+    HostLost {
+        /// Its name.
+        host: String,
+        /// Processes that ran there.
+        processes: usize,
+    },
+    /// A record that arrived from a learner that no longer holds its run's lease (it was
+    /// revoked, its host lost): refused, never journaled as the run's.
+    RecordRefused {
+        /// Run id.
+        run_id: String,
+        /// The host it came from.
+        host: String,
+        /// Why.
+        reason: String,
     },
     /// The experiment ended.
     ExperimentEnded {

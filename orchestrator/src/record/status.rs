@@ -30,9 +30,33 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     let mut state: BTreeMap<String, String> = BTreeMap::new();
     let mut holder: BTreeMap<String, String> = BTreeMap::new();
     let (mut granted, mut revoked, mut tests_failed) = (0usize, 0usize, 0usize);
+    // A lab of several hosts: each host's state and the rigs its leases ran on.
+    let mut hosts: BTreeMap<String, (String, std::collections::BTreeSet<String>)> = BTreeMap::new();
+    let (mut refused, mut fenced) = (0usize, 0usize);
     for ev in events {
         match ev {
-            Event::LeaseGranted { run_id, rig, .. } => {
+            Event::HostJoined {
+                host,
+                cpus,
+                labels,
+                rejoined,
+                ..
+            } => {
+                let how = if *rejoined { "up (rejoined)" } else { "up" };
+                let entry = hosts.entry(host.clone()).or_default();
+                entry.0 = format!("{how}, {cpus} CPUs, labels [{}]", labels.join(", "));
+            }
+            Event::HostLost { host, .. } => {
+                hosts.entry(host.clone()).or_default().0 = "lost".into();
+            }
+            Event::HostRefused { .. } => refused += 1,
+            Event::RecordRefused { .. } => fenced += 1,
+            Event::LeaseGranted {
+                run_id, rig, host, ..
+            } => {
+                if let Some(h) = host {
+                    hosts.entry(h.clone()).or_default().1.insert(rig.clone());
+                }
                 granted += 1;
                 holder.insert(rig.clone(), run_id.clone());
                 state.insert(rig.clone(), format!("leased to {run_id}"));
@@ -146,6 +170,20 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     if !quarantined.is_empty() {
         let _ = writeln!(out, "quarantined: {}", quarantined.join(", "));
     }
+    for (host, (now, rigs)) in &hosts {
+        let rigs: Vec<&str> = rigs.iter().map(String::as_str).collect();
+        let _ = writeln!(
+            out,
+            "host {host}: {now}; rigs leased there: {}",
+            rigs.join(", ")
+        );
+    }
+    if refused + fenced > 0 {
+        let _ = writeln!(
+            out,
+            "hosts refused: {refused}; records refused from revoked leases: {fenced}"
+        );
+    }
     out
 }
 
@@ -201,5 +239,57 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("running"), "{text}");
+        assert!(!text.contains("host "), "{text}");
+    }
+
+    #[test]
+    fn status_shows_hosts_up_lost_and_rejoined_with_their_rigs() {
+        let exp = Experiment::parse(
+            "name = \"t\"\nkind = \"coin\"\nseed = 1\n[coin]\nepsilon = [1.0]\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n",
+            "t",
+        )
+        .unwrap();
+        let joined = |host: &str, rejoined| Event::HostJoined {
+            host: host.into(),
+            labels: vec!["sim".into()],
+            cpus: 2,
+            temper_version: "0.1.0".into(),
+            rejoined,
+        };
+        let events = [
+            joined("A", false),
+            joined("B", false),
+            Event::LeaseGranted {
+                lease: 0,
+                run_id: "r".into(),
+                rig: "rig0".into(),
+                object: "coin".into(),
+                swapped_from: None,
+                host: Some("B".into()),
+            },
+            Event::HostLost {
+                host: "A".into(),
+                processes: 6,
+            },
+            Event::HostLost {
+                host: "B".into(),
+                processes: 6,
+            },
+            joined("B", true),
+            Event::HostRefused {
+                peer: "C".into(),
+                reason: "another version".into(),
+            },
+        ];
+        let text = describe(&exp, &events);
+        assert!(
+            text.contains("host A: lost; rigs leased there: \n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("host B: up (rejoined), 2 CPUs, labels [sim]; rigs leased there: rig0"),
+            "{text}"
+        );
+        assert!(text.contains("hosts refused: 1; records refused"), "{text}");
     }
 }

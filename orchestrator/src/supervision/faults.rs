@@ -38,6 +38,7 @@ impl Supervisor<'_> {
                     _ => 0,
                 },
                 cpus: rig.cpus().to_vec(),
+                host: self.stage.hosts.get(rig.id()).cloned(),
             };
             let p = self.procs.spawn(
                 kind,
@@ -64,7 +65,10 @@ impl Supervisor<'_> {
             .iter()
             .find(|r| r.id() == rig)
             .map(RigSpec::cpus);
-        Placement::on(cpus.unwrap_or_default())
+        Placement::on(
+            cpus.unwrap_or_default(),
+            self.stage.hosts.get(rig).map(String::as_str),
+        )
     }
 
     /// Starts `rig`'s self-test process (the rig is in `SelfTest` until it ends).
@@ -336,7 +340,7 @@ impl Supervisor<'_> {
                 let old: Vec<u32> = self
                     .procs
                     .running()
-                    .filter(|q| q.scope() == rig)
+                    .filter(|q| q.scope() == rig && q.host.is_none())
                     .map(|q| q.pid)
                     .collect();
                 for id in self.pool.restarting(rig, n, Instant::now(), window)? {

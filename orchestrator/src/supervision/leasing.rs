@@ -98,6 +98,7 @@ impl Supervisor<'_> {
             rig: g.rig.clone(),
             object: object_of(&spec),
             swapped_from: g.swapped_from,
+            host: self.stage.hosts.get(&g.rig).cloned(),
         })?;
         self.journal.append(&Event::RunStarted {
             run_id: spec.run_id().to_string(),

@@ -6,7 +6,7 @@
 //! or clock of their own: the rigs' lifecycle ([`rig_pool`], `RigPool`), the lease scheduler
 //! ([`scheduler`], `Leases`) and the restart policy ([`restart`]). The other files wire them to
 //! processes and the journal: this one the event loop, reports and ticks, `leasing.rs` the
-//! leases, `faults.rs` the rigs and faults.
+//! leases, `faults.rs` the rigs and faults, `hosts.rs` the hosts of a lab of several.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -34,6 +34,7 @@ use crate::supervision::rig_pool::{RigPool, RigState};
 use crate::supervision::scheduler::{Grant, Leases};
 
 mod faults;
+mod hosts;
 mod leasing;
 pub mod restart;
 pub mod rig_pool;
@@ -67,6 +68,10 @@ struct Supervisor<'a> {
     presenters: BTreeMap<String, crate::deployment::presenter::Presenter>,
     finished: usize,
     progress: Progress,
+    /// Hosts lost and not yet back, and when they were lost.
+    lost_hosts: &'a mut BTreeMap<String, Instant>,
+    /// Runs whose learner was on a lost host, and when they may ask for a lease again.
+    fenced: Vec<(Instant, usize)>,
 }
 
 /// Runs the stage's runs on its rigs until every run finished, a fault ends the experiment,
@@ -83,6 +88,7 @@ pub(crate) async fn supervise(
         journal,
         inbound,
         exits,
+        lost_hosts,
     } = io;
     let mut sigint = signal(SignalKind::interrupt())?;
     let mut sigterm = signal(SignalKind::terminate())?;
@@ -103,8 +109,19 @@ pub(crate) async fn supervise(
         presenters: BTreeMap::new(),
         finished: 0,
         progress: Progress::new(stage.runs.len()),
+        lost_hosts,
+        fenced: Vec::new(),
     };
     for rig in &exp.rigs {
+        // A rig whose host is lost waits for the host, and then starts and tests itself.
+        if let Some(host) = stage.hosts.get(rig.id())
+            && s.lost_hosts.contains_key(host)
+        {
+            s.pool
+                .add(rig.id(), rig.kind(), rig.own_object(), Vec::new());
+            s.pool.unreachable(rig.id())?;
+            continue;
+        }
         let ids = s.spawn_rig(rig, rig.id())?;
         s.pool.add(rig.id(), rig.kind(), rig.own_object(), ids);
         s.start_self_test(rig.id())?;
@@ -205,6 +222,14 @@ impl Supervisor<'_> {
             }) => return self.self_test_reported(&instance, passed, detail),
             Inbound::Heartbeat(hb) => self.procs.heartbeat(hb.pid),
             Inbound::Malformed(why) => tracing::warn!("malformed control message: {why}"),
+            Inbound::Remote {
+                host,
+                from,
+                report,
+                checkpoint,
+            } => return self.remote_report(host, from, report, checkpoint),
+            Inbound::Beat(id) => self.procs.heard(id),
+            Inbound::Cluster(event) => return self.cluster_event(event),
         }
         Ok(None)
     }
@@ -256,6 +281,7 @@ impl Supervisor<'_> {
                 self.procs.signal(l, libc::SIGKILL);
             }
         }
+        self.release_fenced(Instant::now());
         self.progress.rigs(&self.pool, &self.leases, self.runs);
         Ok(None)
     }

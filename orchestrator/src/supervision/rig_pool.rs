@@ -14,7 +14,9 @@
 //! A rig starts in `SelfTest`; a fault sends it back there from any state (also from
 //! `SelfTest`: a restart tests again); a learner may leave before it reported its start
 //! (`Leased → Resetting`). A failed self-test or too many restarts make it `Quarantined`, from
-//! any state and for good: no transition leaves it. Any other move is a [`RigPoolError`].
+//! any state and for good: no transition leaves it. In a lab of several hosts, a rig whose
+//! host is lost is `Unreachable` (from any state but `Quarantined`) until the host rejoins;
+//! it then goes to `SelfTest`. Any other move is a [`RigPoolError`].
 
 use std::collections::BTreeMap;
 use std::time::{Duration, Instant};
@@ -40,17 +42,20 @@ pub enum RigState {
     SelfTest,
     /// Out of the experiment.
     Quarantined,
+    /// Its host is lost: out of the pool until the host rejoins, then it tests itself.
+    Unreachable,
 }
 
 impl RigState {
     /// Every state.
-    pub const ALL: [RigState; 6] = [
+    pub const ALL: [RigState; 7] = [
         Self::Idle,
         Self::Leased,
         Self::Running,
         Self::Resetting,
         Self::SelfTest,
         Self::Quarantined,
+        Self::Unreachable,
     ];
 
     /// The state's name as journaled and shown by `temper status`.
@@ -62,6 +67,7 @@ impl RigState {
             Self::Resetting => "resetting",
             Self::SelfTest => "self-test",
             Self::Quarantined => "quarantined",
+            Self::Unreachable => "unreachable",
         }
     }
 
@@ -71,7 +77,7 @@ impl RigState {
         match (self, to) {
             (Quarantined, Quarantined) => true,
             (Quarantined, _) => false,
-            (_, Quarantined | SelfTest) => true,
+            (_, Quarantined | SelfTest | Unreachable) => true,
             (SelfTest, Idle) | (Idle, Leased) | (Leased, Running) => true,
             (Leased | Running, Resetting) | (Resetting, Idle) => true,
             _ => false,
@@ -179,6 +185,14 @@ impl RigPool {
         Ok(())
     }
 
+    /// `rig`'s host is lost: it is `Unreachable`, and its actors (gone with the host) are
+    /// forgotten.
+    pub fn unreachable(&mut self, rig: &str) -> Result<(), RigPoolError> {
+        self.move_to(rig, RigState::Unreachable)?;
+        self.slot(rig)?.procs.clear();
+        Ok(())
+    }
+
     /// Takes `rig` out of the experiment; returns its actors' ids, to be killed.
     pub fn quarantine(&mut self, rig: &str) -> Result<Vec<usize>, RigPoolError> {
         self.move_to(rig, RigState::Quarantined)?;
@@ -270,6 +284,7 @@ mod tests {
             Running => &[Idle, Leased, Running],
             Resetting => &[Idle, Leased, Running, Resetting],
             Quarantined => &[Quarantined],
+            Unreachable => &[Unreachable],
         };
         for &s in path {
             pool.move_to("rig0", s).unwrap();
@@ -294,9 +309,13 @@ mod tests {
             assert_eq!(at(from).move_to("rig0", to), Ok(()), "{from} → {to}");
         }
         for from in RigState::ALL.into_iter().filter(|s| *s != Quarantined) {
-            for to in [SelfTest, Quarantined] {
+            for to in [SelfTest, Quarantined, Unreachable] {
                 let mut pool = at(from);
-                assert_eq!(pool.move_to("rig0", to), Ok(()), "a fault: {from} → {to}");
+                assert_eq!(
+                    pool.move_to("rig0", to),
+                    Ok(()),
+                    "a fault or a lost host: {from} → {to}"
+                );
                 assert_eq!(pool.state("rig0"), to);
             }
         }
@@ -324,6 +343,11 @@ mod tests {
             (Quarantined, Running),
             (Quarantined, Resetting),
             (Quarantined, SelfTest),
+            (Quarantined, Unreachable),
+            (Unreachable, Idle),
+            (Unreachable, Leased),
+            (Unreachable, Running),
+            (Unreachable, Resetting),
         ];
         for (from, to) in illegal {
             assert!(!from.may_become(to), "{from} → {to}");
@@ -339,13 +363,13 @@ mod tests {
             );
             assert_eq!(pool.state("rig0"), from, "unchanged");
         }
-        // With the legal ones above, every one of the 36 pairs is covered.
+        // With the legal ones above, every one of the 49 pairs is covered.
         let allowed = RigState::ALL
             .iter()
             .flat_map(|f| RigState::ALL.iter().map(move |t| (*f, *t)))
             .filter(|(f, t)| f.may_become(*t))
             .count();
-        assert_eq!(allowed + illegal.len(), 36);
+        assert_eq!(allowed + illegal.len(), 49);
         let e = at(Quarantined).move_to("rig0", Idle).unwrap_err();
         assert_eq!(e.to_string(), "rig rig0 cannot go from quarantined to idle");
         assert_eq!(

@@ -1,0 +1,201 @@
+//! The supervisor's hosts, in a lab of several: reports that come through an agent (fenced to
+//! the learner that holds the run's lease, its checkpoint kept here), hosts joining and lost,
+//! refusals, and the answers to start requests.
+
+use super::*;
+use crate::cluster::ClusterEvent;
+
+impl Supervisor<'_> {
+    /// A report from another host: refused (and journaled as refused) unless it comes from the
+    /// learner that holds its run's lease now; otherwise the learner's checkpoint is kept as
+    /// the run's, then the report is handled as a local one.
+    pub(super) fn remote_report(
+        &mut self,
+        host: String,
+        from: Option<usize>,
+        report: Report,
+        checkpoint: Option<Vec<u8>>,
+    ) -> Step {
+        let run = crate::cluster::agent::run_of(&report).and_then(|r| self.run_index(r));
+        if let Some(run) = run {
+            let holder = self.runs[run].learner;
+            let live = from.is_some() && holder == from && self.runs[run].revoked.is_none();
+            if !live {
+                let reason = match (from, holder) {
+                    (None, _) => "its host does not know which learner sent it".to_string(),
+                    (Some(f), Some(h)) if f != h => format!(
+                        "its learner (process {f}) no longer holds the run's lease (process {h} does)"
+                    ),
+                    _ => "its learner's lease was revoked".to_string(),
+                };
+                tracing::warn!(
+                    "a record of run {} from host {host} refused: {reason}",
+                    self.runs[run].spec.run_id()
+                );
+                self.journal.append(&Event::RecordRefused {
+                    run_id: self.runs[run].spec.run_id().to_string(),
+                    host,
+                    reason,
+                })?;
+                return Ok(None);
+            }
+            if let Some(bytes) = checkpoint {
+                write_atomically(&self.checkpoint_path(run), &bytes)?;
+            }
+        }
+        self.on_inbound(Inbound::Report(report))
+    }
+
+    /// A host joined, was refused or lost, or answered a start.
+    pub(super) fn cluster_event(&mut self, event: ClusterEvent) -> Step {
+        match event {
+            ClusterEvent::Joined(info) => {
+                let rejoined = self.lost_hosts.remove(&info.name).is_some();
+                self.progress.note(&format!(
+                    "host {} {} ({} CPUs, labels [{}])",
+                    info.name,
+                    if rejoined { "rejoined" } else { "joined" },
+                    info.cpus,
+                    info.labels.join(", ")
+                ));
+                self.journal.append(&Event::HostJoined {
+                    host: info.name.clone(),
+                    labels: info.labels,
+                    cpus: info.cpus,
+                    temper_version: info.temper_version,
+                    rejoined,
+                })?;
+                if rejoined {
+                    self.host_back(&info.name)?;
+                }
+            }
+            ClusterEvent::Refused { peer, why } => {
+                self.progress.note(&format!("refused {peer}: {why}"));
+                self.journal.append(&Event::HostRefused {
+                    peer,
+                    reason: why.to_string(),
+                })?;
+            }
+            ClusterEvent::Lost(host) => return self.host_lost(&host),
+            ClusterEvent::Answered { host, id, answer } => {
+                if let Some(why) = self.procs.answered(id as usize, answer) {
+                    tracing::warn!("host {host} could not start process {id}: {why}");
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
+impl Supervisor<'_> {
+    /// The rigs placed on `host`.
+    fn rigs_on(&self, host: &str) -> Vec<String> {
+        self.stage
+            .hosts
+            .iter()
+            .filter(|(_, h)| *h == host)
+            .map(|(rig, _)| rig.clone())
+            .collect()
+    }
+
+    /// `host` is lost, and whatever ran there with it: a host fault, never a failure of the
+    /// experiment. Its rigs are unreachable; each run whose learner ran there has its lease
+    /// revoked and its attempt aborted (not counted against the run's attempts), and asks for
+    /// a lease again only once the host's agent has certainly stopped that learner: one link
+    /// lease after the loss (the agent sees the orchestrator go as soon as the orchestrator
+    /// sees it go, and kills its learners at once).
+    fn host_lost(&mut self, host: &str) -> Step {
+        if self.lost_hosts.contains_key(host) {
+            return Ok(None);
+        }
+        let gone = self.procs.forget_host(host);
+        self.progress.note(&format!(
+            "host {host} lost, with {} process(es)",
+            gone.len()
+        ));
+        self.journal.append(&Event::HostLost {
+            host: host.to_string(),
+            processes: gone.len(),
+        })?;
+        let why = format!("host {host} was lost");
+        let fence = self
+            .exp
+            .cluster
+            .as_ref()
+            .map_or(Duration::ZERO, |c| c.lease_s.duration());
+        let until = Instant::now() + fence;
+        for p in &gone {
+            if let Purpose::Learner { run, .. } = p.purpose
+                && self.runs[run].learner == Some(p.id)
+                && !self.runs[run].done
+            {
+                self.revoke(run, &why)?;
+                let r = &mut self.runs[run];
+                self.journal.append(&Event::RunAborted {
+                    run_id: r.spec.run_id().to_string(),
+                    rig: r.rig.clone().unwrap_or_default(),
+                    reason: why.clone(),
+                    attempt: r.aborted,
+                })?;
+                r.learner = None;
+                r.exited_at = None;
+                r.finished_report = false;
+                r.yielded = false;
+                r.revoked = None;
+                self.fenced.push((until, run));
+            }
+        }
+        for rig in self.rigs_on(host) {
+            self.tests.remove(&rig);
+            if self.pool.state(&rig) != RigState::Quarantined {
+                self.pool.unreachable(&rig)?;
+            }
+        }
+        self.journal.sync()?;
+        self.lost_hosts.insert(host.to_string(), Instant::now());
+        Ok(None)
+    }
+
+    /// `host` is back: each of its unreachable rigs starts its actors again there and tests
+    /// itself before its next lease.
+    fn host_back(&mut self, host: &str) -> anyhow::Result<()> {
+        for rig in self.rigs_on(host) {
+            if self.pool.state(&rig) != RigState::Unreachable {
+                continue;
+            }
+            let spec = self
+                .exp
+                .rigs
+                .iter()
+                .find(|r| r.id() == rig)
+                .ok_or_else(|| anyhow::anyhow!("rig {rig} is not in the experiment"))?
+                .clone();
+            self.pool.move_to(&rig, RigState::SelfTest)?;
+            let ids = self.spawn_rig(&spec, &self.pool.instance(&rig))?;
+            self.pool.restarted(&rig, ids)?;
+            self.start_self_test(&rig)?;
+        }
+        Ok(())
+    }
+
+    /// Runs whose fence has passed ask for a lease again.
+    pub(super) fn release_fenced(&mut self, now: Instant) {
+        let (due, wait): (Vec<_>, Vec<_>) = self.fenced.drain(..).partition(|(t, _)| *t <= now);
+        self.fenced = wait;
+        for (_, run) in due {
+            let object = object_of(&self.runs[run].spec);
+            self.leases.request(run, &object);
+        }
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary file and a rename: the old file or the new
+/// one, never half of one.
+fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension("incoming");
+    std::fs::write(&tmp, bytes)?;
+    std::fs::rename(&tmp, path)
+}

@@ -1,0 +1,527 @@
+//! A lab of several hosts, simulated on this machine with namespaces (tests/common/hosts.rs):
+//! the orchestrator on one host, `temper agent`s on others, each agent host with its own
+//! network stack, `/tmp` and `/dev/shm`. The same experiment gives the bytes it gives on one
+//! host; a refused agent is told why, by name.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::Stdio;
+use std::time::{Duration, Instant};
+
+use common::hosts::{Lab, SUBNET};
+use common::*;
+
+const LIMIT: Duration = Duration::from_secs(600);
+
+/// A short S0 + S1 experiment on four sim rigs; with `cluster`, the rigs go to any host
+/// labelled `sim` and the orchestrator listens on the lab's network.
+fn experiment(dir: &Path, name: &str, cluster: bool) -> PathBuf {
+    sized(dir, name, cluster, 2, 12)
+}
+
+/// The experiment with `seeds` seeds of each setting and `episodes` S1 episodes.
+fn sized(dir: &Path, name: &str, cluster: bool, seeds: u32, episodes: u32) -> PathBuf {
+    let mut text = format!(
+        "name = \"{name}\"\nkind = [\"graspability\", \"coin\"]\nseed = 21\n\n\
+         [graspability]\nobjects = [\"cube\", \"ball\"]\nseeds = {seeds}\nresolution = [160, 120]\n\n\
+         [[graspability.methods]]\nmethod = \"M3\"\n\n\
+         [coin]\nepsilon = [0.3]\nseeds = {seeds}\nepisodes = {episodes}\ngreedy_episodes = 2\n\n\
+         [leases]\nquantum_trials = 4\n"
+    );
+    if cluster {
+        text.push_str(&format!(
+            "\n[cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\nplain_tcp = true\nhosts_s = 120.0\n"
+        ));
+    }
+    for r in 0..4 {
+        text.push_str(&format!("\n[[rigs]]\nid = \"rig{r}\"\nkind = \"sim\"\n"));
+        if cluster {
+            text.push_str("labels = [\"sim\"]\n");
+        }
+    }
+    let path = dir.join(format!("{name}.toml"));
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn outputs(dir: &Path) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
+    let read = |f: &str| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    (
+        read("summary.csv"),
+        read("trials.csv"),
+        read("coin_summary.csv"),
+    )
+}
+
+/// `temper agent` for `host`, isolated as a machine of its own.
+fn agent(lab: &Lab, host: &str, extra: &[&str]) -> std::process::Command {
+    let mut cmd = lab.temper_isolated_on(host);
+    cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
+        .args(["--name", host, "--labels", "sim"])
+        .args(extra);
+    cmd
+}
+
+#[test]
+fn three_hosts_give_the_bytes_of_one_and_records_from_both_agents() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(experiment(&dir, "one-host", false))
+        .arg("--out")
+        .arg(dir.join("one"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let reference = outputs(&dir.join("one"));
+
+    let logs: Vec<PathBuf> = ["A", "B"]
+        .iter()
+        .map(|h| dir.join(format!("agent-{h}.log")))
+        .collect();
+    for (host, log) in ["A", "B"].iter().zip(&logs) {
+        let log = std::fs::File::create(log).unwrap();
+        lab.spawn(agent(&lab, host, &[]), Stdio::from(log));
+    }
+    let out = dir.join("lab");
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run")
+        .arg(experiment(&dir, "lab", true))
+        .arg("--out")
+        .arg(&out);
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    let agent_logs: String = logs
+        .iter()
+        .map(|l| std::fs::read_to_string(l).unwrap_or_default())
+        .collect();
+    assert!(
+        status.success(),
+        "{stdout}\n{stderr}\nagents:\n{agent_logs}"
+    );
+    assert!(
+        outputs(&out) == reference,
+        "three hosts give other results than one"
+    );
+    let events = journal(&out);
+    let trials_on = |host: &str| {
+        let rigs: std::collections::BTreeSet<&str> = events
+            .iter()
+            .filter(|e| e["event"] == "lease-granted" && e["host"] == host)
+            .filter_map(|e| e["rig"].as_str())
+            .collect();
+        events
+            .iter()
+            .filter(|e| e["event"] == "trial" || e["event"] == "episode")
+            .filter(|e| e["rig"].as_str().is_some_and(|r| rigs.contains(r)))
+            .count()
+    };
+    assert!(
+        trials_on("A") > 0 && trials_on("B") > 0,
+        "records not from both agents"
+    );
+    let joined: Vec<&str> = events
+        .iter()
+        .filter(|e| e["event"] == "host-joined")
+        .filter_map(|e| e["host"].as_str())
+        .collect();
+    assert!(joined.contains(&"A") && joined.contains(&"B"), "{joined:?}");
+    drop(lab);
+}
+
+#[test]
+fn runs_move_between_hosts_with_a_lease_quantum_and_give_the_same_bytes() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts-move");
+    // Three runs on two rigs, one on each host, taking turns four episodes at a time: the
+    // least-served waiting run takes the next free rig, whichever host it is on.
+    let write = |name: &str, cluster: bool| {
+        let mut text = format!(
+            "name = \"{name}\"\nkind = \"coin\"\nseed = 5\n\n[coin]\nepsilon = [0.3]\n\
+             seeds = 3\nepisodes = 40\ngreedy_episodes = 2\n\n[leases]\nquantum_trials = 4\n"
+        );
+        if cluster {
+            text.push_str(&format!(
+                "\n[cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\nplain_tcp = true\n"
+            ));
+        }
+        for (r, host) in ["A", "B"].iter().enumerate() {
+            text.push_str(&format!("\n[[rigs]]\nid = \"rig{r}\"\nkind = \"sim\"\n"));
+            if cluster {
+                text.push_str(&format!("host = \"{host}\"\n"));
+            }
+        }
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(write("one", false))
+        .arg("--out")
+        .arg(dir.join("one"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    for host in ["A", "B"] {
+        lab.spawn(agent(&lab, host, &[]), Stdio::null());
+    }
+    let out = dir.join("lab");
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run")
+        .arg(write("lab", true))
+        .arg("--out")
+        .arg(&out);
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let read = |d: &Path| std::fs::read(d.join("coin_summary.csv")).unwrap();
+    assert!(
+        read(&dir.join("one")) == read(&out),
+        "coin_summary.csv differs"
+    );
+    let mut by_run: std::collections::BTreeMap<String, std::collections::BTreeSet<String>> =
+        Default::default();
+    for e in journal(&out)
+        .iter()
+        .filter(|e| e["event"] == "lease-granted")
+    {
+        by_run
+            .entry(e["run_id"].as_str().unwrap().to_string())
+            .or_default()
+            .insert(e["host"].as_str().unwrap_or_default().to_string());
+    }
+    assert!(
+        by_run.values().any(|h| h.len() == 2),
+        "no run moved between hosts: {by_run:?}"
+    );
+}
+
+#[test]
+fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
+    let Some(mut lab) = Lab::new(&["O", "A"]) else {
+        return;
+    };
+    let dir = scratch("hosts-refused");
+    // The orchestrator waits for a host that can take its rig; the agent of another build
+    // registers meanwhile and is refused.
+    let out = dir.join("lab");
+    let exp = experiment(&dir, "refusal", true);
+    let text = std::fs::read_to_string(&exp)
+        .unwrap()
+        .replace("hosts_s = 120.0", "hosts_s = 8.0");
+    std::fs::write(&exp, text).unwrap();
+    let mut orch = lab.temper_on("O");
+    orch.arg("run").arg(&exp).arg("--out").arg(&out);
+    let ours = temper_protocol::PROTOCOL_VERSION;
+    let theirs = (ours + 1).to_string();
+    let orch_log = dir.join("orch.log");
+    let o = lab.spawn(orch, Stdio::from(std::fs::File::create(&orch_log).unwrap()));
+    let (status, stdout, stderr) = run(
+        agent(&lab, "A", &["--as-protocol-version", &theirs]),
+        Duration::from_secs(60),
+    );
+    assert_eq!(status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains(&format!(
+            "protocol version {theirs}, the orchestrator {ours}"
+        )),
+        "{stderr}"
+    );
+    // No host can take the rigs: the start fails naming them, and nothing was started.
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(60),
+            "the orchestrator did not give up"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let log = std::fs::read_to_string(&orch_log).unwrap();
+    assert!(!status.success(), "{log}");
+    assert!(
+        log.contains("rig rig0 needs a host with labels [sim]"),
+        "{log}"
+    );
+    let refused: Vec<String> = journal(&out)
+        .iter()
+        .filter(|e| e["event"] == "host-refused")
+        .map(|e| e["reason"].as_str().unwrap().to_string())
+        .collect();
+    assert_eq!(refused.len(), 1, "{refused:?}");
+    assert!(
+        refused[0].contains(&format!("version {theirs}")),
+        "{refused:?}"
+    );
+    assert!(
+        !journal(&out).iter().any(|e| e["event"] == "run-started"),
+        "a run started"
+    );
+}
+
+/// The pid of host `host`'s `temper agent`.
+fn agent_pid(host: &str) -> Option<u32> {
+    processes_with_arg("agent")
+        .into_iter()
+        .find(|(_, a)| {
+            // Not `ip netns exec …` or `unshare …` that started it: the temper process itself.
+            a.first().is_some_and(|exe| exe.ends_with("/temper"))
+                && a.get(1).is_some_and(|x| x == "agent")
+                && a.windows(2).any(|w| w[0] == "--name" && w[1] == host)
+        })
+        .map(|(pid, _)| pid)
+}
+
+/// The learner processes an agent runs for its first orchestrator (in its domain).
+fn learners_of(agent: u32) -> usize {
+    processes_with_arg(&format!("temper_{agent}_a1_"))
+        .iter()
+        .filter(|(_, a)| a.iter().any(|x| x == "learner"))
+        .count()
+}
+
+/// Waits until `f` holds, up to `limit`; returns how long it took.
+fn until(limit: Duration, what: &str, mut f: impl FnMut() -> bool) -> Duration {
+    let start = Instant::now();
+    while !f() {
+        assert!(
+            start.elapsed() < limit,
+            "{what} did not happen within {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    start.elapsed()
+}
+
+/// Checks the journal's fencing: a rig is granted only while free, and after `host` was lost
+/// no record of a rig of that host is journaled until that rig is granted again.
+fn assert_fenced(events: &[serde_json::Value], host: &str) {
+    let mut holder: std::collections::HashMap<String, String> = Default::default();
+    let mut rig_host: std::collections::HashMap<String, String> = Default::default();
+    let mut stale: std::collections::HashSet<String> = Default::default();
+    for (i, e) in events.iter().enumerate() {
+        let rig = e["rig"].as_str().unwrap_or_default().to_string();
+        match e["event"].as_str().unwrap() {
+            "lease-granted" => {
+                assert!(
+                    !holder.contains_key(&rig),
+                    "event {i}: {rig} granted twice: {e}"
+                );
+                holder.insert(rig.clone(), e["run_id"].as_str().unwrap().to_string());
+                rig_host.insert(rig.clone(), e["host"].as_str().unwrap_or_default().into());
+                stale.remove(&rig);
+            }
+            "lease-ended" | "lease-revoked" => {
+                holder.remove(&rig);
+            }
+            "host-lost" if e["host"] == host => {
+                stale.extend(
+                    rig_host
+                        .iter()
+                        .filter(|(_, h)| *h == host)
+                        .map(|(r, _)| r.clone()),
+                );
+            }
+            "trial" | "episode" => {
+                assert!(
+                    !stale.contains(&rig),
+                    "event {i}: a record of {rig} after host {host} was lost: {e}"
+                );
+            }
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn a_host_killed_mid_experiment_is_aborted_never_failed_and_self_tests_when_back() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts-kill");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(sized(&dir, "one-host", false, 4, 40))
+        .arg("--out")
+        .arg(dir.join("one"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let reference = outputs(&dir.join("one"));
+
+    lab.spawn(agent(&lab, "A", &[]), Stdio::null());
+    let b = lab.spawn(agent(&lab, "B", &[]), Stdio::null());
+    let out = dir.join("lab");
+    let log = dir.join("orch.log");
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run")
+        .arg(sized(&dir, "lab", true, 4, 40))
+        .arg("--out")
+        .arg(&out);
+    let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
+    // Once B's learners have journaled records, kill -9 B's agent and everything it runs.
+    until(LIMIT, "a record from host B", || {
+        std::fs::read_to_string(out.join("journal.jsonl")).is_ok_and(|j| {
+            j.contains("\"host\":\"B\"") && j.matches("\"event\":\"trial\"").count() > 10
+        })
+    });
+    lab.proc(b).signal_group(libc::SIGKILL);
+    let _ = lab.proc(b).child.wait();
+    until(Duration::from_secs(30), "the orchestrator losing B", || {
+        std::fs::read_to_string(out.join("journal.jsonl"))
+            .is_ok_and(|j| j.contains("\"host-lost\""))
+    });
+    // B comes back.
+    lab.spawn(agent(&lab, "B", &[]), Stdio::null());
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed() < LIMIT, "the experiment did not end");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "{text}");
+    assert!(
+        outputs(&out) == reference,
+        "a host killed mid-experiment changed the results"
+    );
+    let events = journal(&out);
+    let aborted: Vec<&serde_json::Value> = events
+        .iter()
+        .filter(|e| e["event"] == "run-aborted")
+        .collect();
+    assert!(
+        !aborted.is_empty() && aborted.iter().all(|e| e["reason"] == "host B was lost"),
+        "{aborted:?}"
+    );
+    assert!(
+        !events.iter().any(|e| e["event"] == "actor-failed"),
+        "a host fault counted as a failure"
+    );
+    // After B rejoined, each of its rigs tested itself before B's next lease.
+    let back = events
+        .iter()
+        .position(|e| e["event"] == "host-joined" && e["host"] == "B" && e["rejoined"] == true)
+        .expect("B rejoined");
+    let next_lease = events[back..]
+        .iter()
+        .position(|e| e["event"] == "lease-granted" && e["host"] == "B")
+        .map(|i| back + i)
+        .expect("B got a lease after it rejoined");
+    let tested = events[back..next_lease]
+        .iter()
+        .any(|e| e["event"] == "self-test" && e["passed"] == true);
+    assert!(tested, "B's rig was leased before its self-test");
+    assert_fenced(&events, "B");
+}
+
+#[test]
+fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts-partition");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(sized(&dir, "one-host", false, 4, 40))
+        .arg("--out")
+        .arg(dir.join("one"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let reference = outputs(&dir.join("one"));
+
+    lab.spawn(agent(&lab, "A", &[]), Stdio::null());
+    lab.spawn(agent(&lab, "B", &[]), Stdio::null());
+    let out = dir.join("lab");
+    let log = dir.join("orch.log");
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run")
+        .arg(sized(&dir, "lab", true, 4, 40))
+        .arg("--out")
+        .arg(&out);
+    let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
+    until(Duration::from_secs(60), "B's agent", || {
+        agent_pid("B").is_some()
+    });
+    let b = agent_pid("B").unwrap();
+    let journal_text = || std::fs::read_to_string(out.join("journal.jsonl")).unwrap_or_default();
+    // Cut B off while a run's learner drives one of its rigs.
+    until(
+        Duration::from_secs(120),
+        "a run's learner on host B",
+        || journal_text().contains("\"host\":\"B\"") && learners_of(b) > 0,
+    );
+    lab.partition("B");
+    let cut = Instant::now();
+    until(Duration::from_secs(30), "B's learners stopping", || {
+        learners_of(b) == 0
+    });
+    let stopped = cut.elapsed();
+    until(Duration::from_secs(30), "the orchestrator losing B", || {
+        journal_text().contains("\"host-lost\"")
+    });
+    let lost = cut.elapsed();
+    // A run that was on B goes on elsewhere: its next lease, after B was lost.
+    until(Duration::from_secs(60), "a run of B's leased again", || {
+        let j = journal_text();
+        let Some(at) = j.find("\"host-lost\"") else {
+            return false;
+        };
+        let events: Vec<serde_json::Value> = j[at..]
+            .lines()
+            .filter_map(|l| serde_json::from_str(l).ok())
+            .collect();
+        let moved: Vec<&str> = events
+            .iter()
+            .filter(|e| e["event"] == "run-aborted")
+            .filter_map(|e| e["run_id"].as_str())
+            .collect();
+        events.iter().any(|e| {
+            e["event"] == "lease-granted" && moved.contains(&e["run_id"].as_str().unwrap_or(""))
+        })
+    });
+    let elsewhere = cut.elapsed();
+    // Fencing, in order: by the time the run has a new lease, B's learners are gone.
+    assert_eq!(
+        learners_of(b),
+        0,
+        "a learner of B still runs beside its run's new lease"
+    );
+    eprintln!(
+        "partition of B: its learners stopped {:.2} s after the cut, the orchestrator lost B \
+         {:.2} s after it, and B's runs had new leases {:.2} s after it",
+        stopped.as_secs_f64(),
+        lost.as_secs_f64(),
+        elsewhere.as_secs_f64()
+    );
+    std::thread::sleep(Duration::from_secs(2));
+    lab.heal("B");
+    let start = Instant::now();
+    let status = loop {
+        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(start.elapsed() < LIMIT, "the experiment did not end");
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "{text}");
+    assert!(
+        outputs(&out) == reference,
+        "a partition changed the results"
+    );
+    let events = journal(&out);
+    assert_fenced(&events, "B");
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "host-joined" && e["host"] == "B" && e["rejoined"] == true),
+        "B did not rejoin after the partition healed"
+    );
+}
