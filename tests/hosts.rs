@@ -525,3 +525,90 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
         "B did not rejoin after the partition healed"
     );
 }
+
+/// Files of temper domains in `host`'s `/dev/shm` (iceoryx2's persistent `global_mgmt` aside),
+/// read in the mount namespace of the host's agent `agent`.
+fn shm_on(agent: u32) -> Vec<String> {
+    let out = std::process::Command::new("nsenter")
+        .args(["--target", &agent.to_string(), "--mount", "ls", "/dev/shm"])
+        .output()
+        .expect("nsenter");
+    String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .filter(|f| f.starts_with("temper_") && !f.ends_with("global_mgmt"))
+        .map(str::to_string)
+        .collect()
+}
+
+#[test]
+fn an_orchestrator_killed_with_its_agents_up_resumes_and_readopts_them() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts-resume");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(sized(&dir, "one-host", false, 4, 40))
+        .arg("--out")
+        .arg(dir.join("one"));
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    let reference = outputs(&dir.join("one"));
+
+    lab.spawn(agent(&lab, "A", &[]), Stdio::null());
+    lab.spawn(agent(&lab, "B", &[]), Stdio::null());
+    let out = dir.join("lab");
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run")
+        .arg(sized(&dir, "lab", true, 4, 40))
+        .arg("--out")
+        .arg(&out);
+    let o = lab.spawn(cmd, Stdio::null());
+    until(LIMIT, "records from both hosts", || {
+        std::fs::read_to_string(out.join("journal.jsonl")).is_ok_and(|j| {
+            j.contains("\"host\":\"A\"")
+                && j.contains("\"host\":\"B\"")
+                && j.matches("\"event\":\"trial\"").count() > 20
+        })
+    });
+    let first = lab.proc(o).pid();
+    lab.proc(o).signal(libc::SIGKILL);
+    let _ = lab.proc(o).child.wait();
+    // Each agent stops what it ran once the orchestrator is gone.
+    let agents = [agent_pid("A").unwrap(), agent_pid("B").unwrap()];
+    until(
+        Duration::from_secs(30),
+        "the agents stopping their learners",
+        || agents.iter().all(|&a| learners_of(a) == 0),
+    );
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run").arg("--resume").arg(&out);
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    assert!(
+        outputs(&out) == reference,
+        "the resumed lab gives other results"
+    );
+    let events = journal(&out);
+    let resumed = events
+        .iter()
+        .position(|e| e["event"] == "experiment-resumed")
+        .expect("resumed");
+    for host in ["A", "B"] {
+        assert!(
+            events[resumed..]
+                .iter()
+                .any(|e| e["event"] == "host-joined" && e["host"] == host),
+            "host {host} was not re-adopted"
+        );
+    }
+    // Nothing left: the agents stopped their processes when the resumed run ended, and the
+    // killed orchestrator's domain was cleaned by the resume.
+    until(
+        Duration::from_secs(30),
+        "the agents' shared memory gone",
+        || agents.iter().all(|&a| shm_on(a).is_empty()),
+    );
+    let killed = orchestrator_domain(first);
+    assert!(shm_left(&killed).is_empty(), "{:?}", shm_left(&killed));
+}

@@ -103,32 +103,91 @@ pub async fn run(opts: AgentOptions) -> Result<(), AgentError> {
     )
     .await
     .map_err(anyhow::Error::from)?;
-    let mut sigint = signal(SignalKind::interrupt()).map_err(anyhow::Error::from)?;
-    let mut sigterm = signal(SignalKind::terminate()).map_err(anyhow::Error::from)?;
+    let mut signals = Signals {
+        int: signal(SignalKind::interrupt()).map_err(anyhow::Error::from)?,
+        term: signal(SignalKind::terminate()).map_err(anyhow::Error::from)?,
+    };
     let mut adoption = 0u32;
     let ended = loop {
         adoption += 1;
-        let mut host = match Host::start(&opts, adoption) {
-            Ok(h) => h,
-            Err(e) => break Err(e.into()),
-        };
-        let why = tokio::select! {
-            _ = sigint.recv() => None,
-            _ = sigterm.recv() => None,
-            why = host.serve(&session, &opts) => Some(why),
-        };
-        host.stop(opts.lease).await;
-        match why {
-            None => break Ok(()),
-            Some(Ok(lost)) => println!(
+        match adopt(&session, &opts, adoption, &mut signals).await {
+            Ok(Some(lost)) => println!(
                 "temper agent {}: {lost}; its processes are stopped, waiting to register again",
                 opts.name
             ),
-            Some(Err(e)) => break Err(e),
+            Ok(None) => break Ok(()),
+            Err(e) => break Err(e),
         }
     };
     session.close().await;
     ended
+}
+
+/// SIGINT and SIGTERM.
+struct Signals {
+    int: tokio::signal::unix::Signal,
+    term: tokio::signal::unix::Signal,
+}
+
+impl Signals {
+    /// The next of either.
+    async fn recv(&mut self) {
+        tokio::select! {
+            _ = self.int.recv() => {}
+            _ = self.term.recv() => {}
+        }
+    }
+}
+
+/// One orchestrator's adoption of this host: serve what it may ask for, register, then run
+/// its processes until it is gone (`Some(why)`) or a signal came (`None`); everything
+/// started is stopped either way. What the orchestrator may ask for is served before the
+/// registration, so its first request finds this host ready; the domain and control plane
+/// exist only while registered, so an agent that waits leaves nothing in shared memory.
+async fn adopt(
+    session: &Session,
+    opts: &AgentOptions,
+    adoption: u32,
+    signals: &mut Signals,
+) -> Result<Option<String>, AgentError> {
+    let keys = session.keys();
+    let z = session.z();
+    let zerr = |what: &'static str| move |e: zenoh::Error| anyhow::anyhow!("cannot {what}: {e}");
+    let requests = z
+        .declare_queryable(keys.host_ctl(&opts.name))
+        .await
+        .map_err(zerr("serve requests"))?;
+    let events = z
+        .declare_publisher(keys.host_events(&opts.name))
+        .congestion_control(zenoh::qos::CongestionControl::Block)
+        .await
+        .map_err(zerr("publish events"))?;
+    let orchestrator = tokio::select! {
+        _ = signals.recv() => return Ok(None),
+        r = register(session, opts) => r?,
+    };
+    println!(
+        "temper agent {}: registered with {orchestrator} (lab {})",
+        opts.name, opts.lab
+    );
+    let mut host = Host::start(opts, adoption)?;
+    let _token = z
+        .liveliness()
+        .declare_token(keys.host_alive(&opts.name))
+        .await
+        .map_err(zerr("declare this host alive"))?;
+    let presence = z
+        .liveliness()
+        .declare_subscriber(keys.orchestrator_alive())
+        .history(true)
+        .await
+        .map_err(zerr("watch the orchestrator"))?;
+    let ended = tokio::select! {
+        _ = signals.recv() => Ok(None),
+        r = host.serve_registered(requests, events, presence) => r.map(Some),
+    };
+    host.stop(opts.lease).await;
+    Ok(ended?)
 }
 
 /// What this host says of itself.
@@ -250,46 +309,6 @@ impl Host {
             by_local: BTreeMap::new(),
             started: BTreeMap::new(),
         })
-    }
-
-    /// Registers, then serves the orchestrator until it is gone; returns how it went. What
-    /// the orchestrator may ask for is served before the registration, so its first request
-    /// finds this host ready.
-    async fn serve(
-        &mut self,
-        session: &Session,
-        opts: &AgentOptions,
-    ) -> Result<String, AgentError> {
-        let keys = session.keys();
-        let z = session.z();
-        let zerr =
-            |what: &'static str| move |e: zenoh::Error| anyhow::anyhow!("cannot {what}: {e}");
-        let requests = z
-            .declare_queryable(keys.host_ctl(&opts.name))
-            .await
-            .map_err(zerr("serve requests"))?;
-        let events = z
-            .declare_publisher(keys.host_events(&opts.name))
-            .congestion_control(zenoh::qos::CongestionControl::Block)
-            .await
-            .map_err(zerr("publish events"))?;
-        let orchestrator = register(session, opts).await?;
-        println!(
-            "temper agent {}: registered with {orchestrator} (lab {})",
-            opts.name, opts.lab
-        );
-        let _token = z
-            .liveliness()
-            .declare_token(keys.host_alive(&opts.name))
-            .await
-            .map_err(zerr("declare this host alive"))?;
-        let presence = z
-            .liveliness()
-            .declare_subscriber(keys.orchestrator_alive())
-            .history(true)
-            .await
-            .map_err(zerr("watch the orchestrator"))?;
-        Ok(self.serve_registered(requests, events, presence).await?)
     }
 
     /// Serves a registered host's requests and publishes its events until the orchestrator
