@@ -45,6 +45,15 @@ fn sized(dir: &Path, name: &str, cluster: bool, seeds: u32, episodes: u32) -> Pa
     path
 }
 
+/// Runs `exp` on this host alone into `out`; returns its outputs.
+fn on_one_host(exp: &Path, out: &Path) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
+    let mut cmd = temper();
+    cmd.arg("run").arg(exp).arg("--out").arg(out);
+    let (status, stdout, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    outputs(out)
+}
+
 fn outputs(dir: &Path) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
     let read = |f: &str| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
     (
@@ -52,6 +61,13 @@ fn outputs(dir: &Path) -> (Vec<u8>, Vec<u8>, Vec<u8>) {
         read("trials.csv"),
         read("coin_summary.csv"),
     )
+}
+
+/// `temper run EXP --out OUT` on the lab's orchestrator host O.
+fn run_on_o(lab: &Lab, exp: &Path, out: &Path) -> std::process::Command {
+    let mut cmd = lab.temper_on("O");
+    cmd.arg("run").arg(exp).arg("--out").arg(out);
+    cmd
 }
 
 /// `temper agent` for `host`, isolated as a machine of its own.
@@ -69,14 +85,7 @@ fn three_hosts_give_the_bytes_of_one_and_records_from_both_agents() {
         return;
     };
     let dir = scratch("hosts");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(experiment(&dir, "one-host", false))
-        .arg("--out")
-        .arg(dir.join("one"));
-    let (status, stdout, stderr) = run(cmd, LIMIT);
-    assert!(status.success(), "{stdout}\n{stderr}");
-    let reference = outputs(&dir.join("one"));
+    let reference = on_one_host(&experiment(&dir, "one-host", false), &dir.join("one"));
 
     let logs: Vec<PathBuf> = ["A", "B"]
         .iter()
@@ -87,11 +96,7 @@ fn three_hosts_give_the_bytes_of_one_and_records_from_both_agents() {
         lab.spawn(agent(&lab, host, &[]), Stdio::from(log));
     }
     let out = dir.join("lab");
-    let mut cmd = lab.temper_on("O");
-    cmd.arg("run")
-        .arg(experiment(&dir, "lab", true))
-        .arg("--out")
-        .arg(&out);
+    let cmd = run_on_o(&lab, &experiment(&dir, "lab", true), &out);
     let (status, stdout, stderr) = run(cmd, LIMIT);
     let agent_logs: String = logs
         .iter()
@@ -170,11 +175,7 @@ fn runs_move_between_hosts_with_a_lease_quantum_and_give_the_same_bytes() {
         lab.spawn(agent(&lab, host, &[]), Stdio::null());
     }
     let out = dir.join("lab");
-    let mut cmd = lab.temper_on("O");
-    cmd.arg("run")
-        .arg(write("lab", true))
-        .arg("--out")
-        .arg(&out);
+    let cmd = run_on_o(&lab, &write("lab", true), &out);
     let (status, stdout, stderr) = run(cmd, LIMIT);
     assert!(status.success(), "{stdout}\n{stderr}");
     let read = |d: &Path| std::fs::read(d.join("coin_summary.csv")).unwrap();
@@ -213,8 +214,7 @@ fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
         .unwrap()
         .replace("hosts_s = 120.0", "hosts_s = 8.0");
     std::fs::write(&exp, text).unwrap();
-    let mut orch = lab.temper_on("O");
-    orch.arg("run").arg(&exp).arg("--out").arg(&out);
+    let orch = run_on_o(&lab, &exp, &out);
     let ours = temper_protocol::PROTOCOL_VERSION;
     let theirs = (ours + 1).to_string();
     let orch_log = dir.join("orch.log");
@@ -231,17 +231,7 @@ fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
         "{stderr}"
     );
     // No host can take the rigs: the start fails naming them, and nothing was started.
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(60),
-            "the orchestrator did not give up"
-        );
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = lab.proc(o).wait_for(Duration::from_secs(60));
     let log = std::fs::read_to_string(&orch_log).unwrap();
     assert!(!status.success(), "{log}");
     assert!(
@@ -344,24 +334,13 @@ fn a_host_killed_mid_experiment_is_aborted_never_failed_and_self_tests_when_back
         return;
     };
     let dir = scratch("hosts-kill");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(sized(&dir, "one-host", false, 4, 40))
-        .arg("--out")
-        .arg(dir.join("one"));
-    let (status, stdout, stderr) = run(cmd, LIMIT);
-    assert!(status.success(), "{stdout}\n{stderr}");
-    let reference = outputs(&dir.join("one"));
+    let reference = on_one_host(&sized(&dir, "one-host", false, 4, 40), &dir.join("one"));
 
     lab.spawn(agent(&lab, "A", &[]), Stdio::null());
     let b = lab.spawn(agent(&lab, "B", &[]), Stdio::null());
     let out = dir.join("lab");
     let log = dir.join("orch.log");
-    let mut cmd = lab.temper_on("O");
-    cmd.arg("run")
-        .arg(sized(&dir, "lab", true, 4, 40))
-        .arg("--out")
-        .arg(&out);
+    let cmd = run_on_o(&lab, &sized(&dir, "lab", true, 4, 40), &out);
     let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
     // Once B's learners have journaled records, kill -9 B's agent and everything it runs.
     until(LIMIT, "a record from host B", || {
@@ -377,14 +356,7 @@ fn a_host_killed_mid_experiment_is_aborted_never_failed_and_self_tests_when_back
     });
     // B comes back.
     lab.spawn(agent(&lab, "B", &[]), Stdio::null());
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(start.elapsed() < LIMIT, "the experiment did not end");
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = lab.proc(o).wait_for(LIMIT);
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(status.success(), "{text}");
     assert!(
@@ -427,24 +399,13 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
         return;
     };
     let dir = scratch("hosts-partition");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(sized(&dir, "one-host", false, 4, 40))
-        .arg("--out")
-        .arg(dir.join("one"));
-    let (status, stdout, stderr) = run(cmd, LIMIT);
-    assert!(status.success(), "{stdout}\n{stderr}");
-    let reference = outputs(&dir.join("one"));
+    let reference = on_one_host(&sized(&dir, "one-host", false, 4, 40), &dir.join("one"));
 
     lab.spawn(agent(&lab, "A", &[]), Stdio::null());
     lab.spawn(agent(&lab, "B", &[]), Stdio::null());
     let out = dir.join("lab");
     let log = dir.join("orch.log");
-    let mut cmd = lab.temper_on("O");
-    cmd.arg("run")
-        .arg(sized(&dir, "lab", true, 4, 40))
-        .arg("--out")
-        .arg(&out);
+    let cmd = run_on_o(&lab, &sized(&dir, "lab", true, 4, 40), &out);
     let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
     until(Duration::from_secs(60), "B's agent", || {
         agent_pid("B").is_some()
@@ -502,14 +463,7 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
     );
     std::thread::sleep(Duration::from_secs(2));
     lab.heal("B");
-    let start = Instant::now();
-    let status = loop {
-        if let Some(s) = lab.proc(o).child.try_wait().unwrap() {
-            break s;
-        }
-        assert!(start.elapsed() < LIMIT, "the experiment did not end");
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let status = lab.proc(o).wait_for(LIMIT);
     let text = std::fs::read_to_string(&log).unwrap();
     assert!(status.success(), "{text}");
     assert!(
@@ -546,23 +500,12 @@ fn an_orchestrator_killed_with_its_agents_up_resumes_and_readopts_them() {
         return;
     };
     let dir = scratch("hosts-resume");
-    let mut cmd = temper();
-    cmd.arg("run")
-        .arg(sized(&dir, "one-host", false, 4, 40))
-        .arg("--out")
-        .arg(dir.join("one"));
-    let (status, stdout, stderr) = run(cmd, LIMIT);
-    assert!(status.success(), "{stdout}\n{stderr}");
-    let reference = outputs(&dir.join("one"));
+    let reference = on_one_host(&sized(&dir, "one-host", false, 4, 40), &dir.join("one"));
 
     lab.spawn(agent(&lab, "A", &[]), Stdio::null());
     lab.spawn(agent(&lab, "B", &[]), Stdio::null());
     let out = dir.join("lab");
-    let mut cmd = lab.temper_on("O");
-    cmd.arg("run")
-        .arg(sized(&dir, "lab", true, 4, 40))
-        .arg("--out")
-        .arg(&out);
+    let cmd = run_on_o(&lab, &sized(&dir, "lab", true, 4, 40), &out);
     let o = lab.spawn(cmd, Stdio::null());
     until(LIMIT, "records from both hosts", || {
         std::fs::read_to_string(out.join("journal.jsonl")).is_ok_and(|j| {
@@ -611,4 +554,44 @@ fn an_orchestrator_killed_with_its_agents_up_resumes_and_readopts_them() {
     );
     let killed = orchestrator_domain(first);
     assert!(shm_left(&killed).is_empty(), "{:?}", shm_left(&killed));
+}
+
+#[test]
+fn an_experiment_whose_every_host_is_lost_for_good_fails_naming_them_and_reports() {
+    let Some(mut lab) = Lab::new(&["O", "A"]) else {
+        return;
+    };
+    let dir = scratch("hosts-stranded");
+    let exp = dir.join("stranded.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"stranded\"\nkind = \"coin\"\nseed = 5\n\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
+             episodes = 5000\ngreedy_episodes = 2\n\n[cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\n\
+             plain_tcp = true\nhosts_s = 3.0\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\nhost = \"A\"\n"
+        ),
+    )
+    .unwrap();
+    let a = lab.spawn(agent(&lab, "A", &[]), Stdio::null());
+    let out = dir.join("lab");
+    let log = dir.join("orch.log");
+    let cmd = run_on_o(&lab, &exp, &out);
+    let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
+    until(LIMIT, "an episode from host A", || {
+        std::fs::read_to_string(out.join("journal.jsonl"))
+            .is_ok_and(|j| j.contains("\"event\":\"episode\""))
+    });
+    lab.proc(a).signal_group(libc::SIGKILL);
+    let _ = lab.proc(a).child.wait();
+    let status = lab.proc(o).wait_for(Duration::from_secs(60));
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(!status.success(), "{text}");
+    assert!(
+        text.contains("every rig's host is lost (A) and none came back within hosts_s = 3 s"),
+        "{text}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("- host A lost"), "{report}");
+    let domain = orchestrator_domain(lab.proc(o).pid());
+    assert!(shm_left(&domain).is_empty(), "{:?}", shm_left(&domain));
 }

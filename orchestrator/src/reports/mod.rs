@@ -5,12 +5,15 @@
 //! - [`graspability`]: S0's `summary.csv`, `trials.csv`, Fig 4–7, the Γ sweep and its section.
 //! - [`coin`]: S1's `coin_summary.csv`, Fig 9 and 10 and its section.
 //! - [`leases`] and [`faults`]: the sections on scheduling and on what went wrong.
+//! - [`hosts`]: in a lab of several hosts, where each run's records were made and every host
+//!   fault.
 //!
 //! Every figure takes its font and palette from temper-plot, as the bench's do.
 
 pub mod coin;
 pub mod faults;
 pub mod graspability;
+pub mod hosts;
 pub mod leases;
 pub mod stats;
 
@@ -50,6 +53,7 @@ pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
     }
     md.push_str(&leases::section(exp, &events));
     md.push_str(&faults::section(&events));
+    md.push_str(&hosts::section(&events));
     std::fs::write(dir.join("report.md"), md)?;
     Ok(out)
 }

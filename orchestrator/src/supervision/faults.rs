@@ -223,15 +223,10 @@ impl Supervisor<'_> {
     /// Aborts the current attempt of `run` (journaled with `why`): it asks for a lease again
     /// and goes on from its checkpoint. Fails the experiment once it used its attempts.
     pub(super) fn abort(&mut self, run: usize, why: &str) -> Step {
-        let r = &mut self.runs[run];
-        r.aborted += 1;
-        self.journal.append(&Event::RunAborted {
-            run_id: r.spec.run_id().to_string(),
-            rig: r.rig.clone().unwrap_or_default(),
-            reason: why.to_string(),
-            attempt: r.aborted,
-        })?;
+        self.runs[run].aborted += 1;
+        self.journal_aborted(run, why)?;
         self.journal.sync()?;
+        let r = &self.runs[run];
         if r.aborted >= self.exp.supervision.max_attempts {
             return Ok(Some(Outcome::Failed(format!(
                 "run {} was aborted {} times; the last: {why}",
@@ -239,13 +234,31 @@ impl Supervisor<'_> {
                 r.aborted
             ))));
         }
+        self.reset_attempt(run);
+        let object = object_of(&self.runs[run].spec);
+        self.leases.request(run, &object);
+        Ok(None)
+    }
+
+    /// Journals that `run`'s current attempt was aborted for `why`.
+    pub(super) fn journal_aborted(&mut self, run: usize, why: &str) -> std::io::Result<()> {
+        let r = &self.runs[run];
+        self.journal.append(&Event::RunAborted {
+            run_id: r.spec.run_id().to_string(),
+            rig: r.rig.clone().unwrap_or_default(),
+            reason: why.to_string(),
+            attempt: r.aborted,
+        })
+    }
+
+    /// Forgets `run`'s aborted attempt: no learner, nothing reported; it goes on from its
+    /// checkpoint with its next lease.
+    pub(super) fn reset_attempt(&mut self, run: usize) {
+        let r = &mut self.runs[run];
         r.learner = None;
         r.exited_at = None;
         r.finished_report = false;
         r.yielded = false;
-        let object = object_of(&r.spec);
-        self.leases.request(run, &object);
-        Ok(None)
     }
 
     /// Takes `rig` out of the experiment for `why`.

@@ -130,18 +130,9 @@ impl Supervisor<'_> {
                 && !self.runs[run].done
             {
                 self.revoke(run, &why)?;
-                let r = &mut self.runs[run];
-                self.journal.append(&Event::RunAborted {
-                    run_id: r.spec.run_id().to_string(),
-                    rig: r.rig.clone().unwrap_or_default(),
-                    reason: why.clone(),
-                    attempt: r.aborted,
-                })?;
-                r.learner = None;
-                r.exited_at = None;
-                r.finished_report = false;
-                r.yielded = false;
-                r.revoked = None;
+                self.journal_aborted(run, &why)?;
+                self.reset_attempt(run);
+                self.runs[run].revoked = None;
                 self.fenced.push((until, run));
             }
         }
@@ -176,6 +167,34 @@ impl Supervisor<'_> {
             self.start_self_test(&rig)?;
         }
         Ok(())
+    }
+
+    /// Every rig still in the experiment is on a lost host, and the last of them was lost more
+    /// than `hosts_s` ago: nothing can run, so the experiment fails, naming the hosts, rather
+    /// than wait for ever.
+    pub(super) fn stranded(&self, now: Instant) -> Option<Outcome> {
+        let cluster = self.exp.cluster.as_ref()?;
+        let mut left = self
+            .exp
+            .rigs
+            .iter()
+            .map(|r| self.pool.state(r.id()))
+            .filter(|s| *s != RigState::Quarantined)
+            .peekable();
+        left.peek()?;
+        if !left.all(|s| s == RigState::Unreachable) {
+            return None;
+        }
+        let last = self.lost_hosts.values().max()?;
+        let limit = cluster.hosts_s.duration();
+        (now.duration_since(*last) > limit).then(|| {
+            let hosts: Vec<&str> = self.lost_hosts.keys().map(String::as_str).collect();
+            Outcome::Failed(format!(
+                "every rig's host is lost ({}) and none came back within hosts_s = {} s",
+                hosts.join(", "),
+                cluster.hosts_s.get()
+            ))
+        })
     }
 
     /// Runs whose fence has passed ask for a lease again.

@@ -282,6 +282,9 @@ impl Supervisor<'_> {
             }
         }
         self.release_fenced(Instant::now());
+        if let Some(o) = self.stranded(Instant::now()) {
+            return Ok(Some(o));
+        }
         self.progress.rigs(&self.pool, &self.leases, self.runs);
         Ok(None)
     }

@@ -238,7 +238,7 @@ pub fn terminal_table(cells: &[Cell]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
     use temper_graspability::Decision;
     use temper_protocol::grasp::Approach;
@@ -254,7 +254,8 @@ mod tests {
         }
     }
 
-    fn trial(run: &str, trial: u32, success: bool, decision: Decision) -> Event {
+    /// A trial event of run `run` on rig0, for the reports' tests.
+    pub(crate) fn trial(run: &str, trial: u32, success: bool, decision: Decision) -> Event {
         Event::Trial {
             rig: "rig0".into(),
             run_id: run.into(),
