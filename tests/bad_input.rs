@@ -268,3 +268,40 @@ fn a_run_that_fails_after_it_started_writes_its_report_and_leaves_no_shared_memo
     remove_global_mgmt(&domain);
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn an_agent_with_a_bad_endpoint_name_or_lease_is_refused_naming_it() {
+    let agent = |args: &[&str]| {
+        let mut cmd = temper();
+        cmd.arg("agent").args(args);
+        let (status, _out, err) = run(cmd, Duration::from_secs(30));
+        assert!(!status.success(), "{args:?} was accepted");
+        err
+    };
+    let err = agent(&["--connect", "quic/10.0.0.1:7447", "--name", "A"]);
+    assert!(
+        err.contains("`quic/10.0.0.1:7447` is not `tcp/<ip>:<port>`"),
+        "{err}"
+    );
+    let err = agent(&["--connect", "tcp/lab-pc:7447", "--name", "A"]);
+    assert!(err.contains("give its address"), "{err}");
+    let err = agent(&["--connect", "tcp/0.0.0.0:7447", "--name", "A"]);
+    assert!(err.contains("not 0.0.0.0"), "{err}");
+    let err = agent(&["--connect", "tcp/127.0.0.1:7447", "--name", "lab pc"]);
+    assert!(
+        err.contains("--name `lab pc` must be 1-32 characters"),
+        "{err}"
+    );
+    let err = agent(&[
+        "--connect",
+        "tcp/127.0.0.1:7447",
+        "--name",
+        "A",
+        "--lease-s",
+        "0",
+    ]);
+    assert!(
+        err.contains("--lease-s: 0 s must be more than 0 s"),
+        "{err}"
+    );
+}

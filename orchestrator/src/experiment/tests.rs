@@ -202,3 +202,57 @@ fn table_v_defaults_come_from_the_coin_model() {
         )
     );
 }
+
+#[test]
+fn a_lab_of_several_hosts_is_checked_by_name() {
+    let rig =
+        |extra: &str| MINIMAL.replace("kind = \"sim\"\n", &format!("kind = \"sim\"\n{extra}"));
+    let cluster = "[cluster]\nlisten = [\"tcp/127.0.0.1:7447\"]\n";
+    let m = err(&rig("host = \"A\"\n"));
+    assert!(
+        m.contains("rig \"rig0\"") && m.contains("need a [cluster] section"),
+        "{m}"
+    );
+    let m = err(&format!(
+        "{}{cluster}",
+        rig("host = \"A\"\nlabels = [\"sim\"]\n")
+    ));
+    assert!(m.contains("not both"), "{m}");
+    let m = err(&format!("{}{cluster}", rig("host = \"lab pc\"\n")));
+    assert!(
+        m.contains("`host`: `lab pc` must be 1-32 characters"),
+        "{m}"
+    );
+    let m = err(&format!(
+        "{}{cluster}",
+        rig("labels = [\"sim\"]\nservo_bus = \"emulated-dynamixel\"\n")
+    ));
+    assert!(
+        m.contains("emulated Dynamixel bus runs on the orchestrator's host only"),
+        "{m}"
+    );
+    let m = err(&format!(
+        "{MINIMAL}[cluster]\nlisten = [\"tcp/10.0.0.1:7447\"]\n"
+    ));
+    assert!(m.contains("set `plain_tcp = true`"), "{m}");
+    let m = err(&format!(
+        "{MINIMAL}[cluster]\nlisten = [\"udp/10.0.0.1:7447\"]\n"
+    ));
+    assert!(m.contains("is not `tcp/<ip>:<port>`"), "{m}");
+    let m = err(&format!("{MINIMAL}[cluster]\nlease = 1.0\n"));
+    assert!(m.contains("unknown field `lease`"), "{m}");
+    let m = err(&format!("{MINIMAL}[cluster]\nlease_s = 1e20\n"));
+    assert!(
+        m.contains("cluster.lease_s") && m.contains("beyond the bound"),
+        "{m}"
+    );
+    // A valid lab file reads back from its run copy unchanged.
+    let text = format!("{}{cluster}plain_tcp = true\n", rig("labels = [\"sim\"]\n"));
+    let exp = Experiment::parse(&text, "lab.toml").unwrap();
+    let copy = Experiment::parse(&toml::to_string(&exp).unwrap(), "copy.toml").unwrap();
+    assert_eq!(exp, copy);
+    assert_eq!(exp.rigs[0].placement(), (None, &["sim".to_string()][..]));
+    // Without a [cluster], the run copy holds no cluster key at all.
+    let one = Experiment::parse(MINIMAL, "t.toml").unwrap();
+    assert!(!toml::to_string(&one).unwrap().contains("cluster"));
+}
