@@ -201,7 +201,7 @@ fn runs_move_between_hosts_with_a_lease_quantum_and_give_the_same_bytes() {
 }
 
 #[test]
-fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
+fn agents_of_another_protocol_version_or_lab_are_refused_naming_both() {
     let Some(mut lab) = Lab::new(&["O", "A"]) else {
         return;
     };
@@ -230,6 +230,16 @@ fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
         )),
         "{stderr}"
     );
+    // An agent of another lab is told so, rather than left waiting in silence.
+    let (status, stdout, stderr) = run(
+        agent(&lab, "A", &["--lab", "lab-2"]),
+        Duration::from_secs(60),
+    );
+    assert_eq!(status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("asked for lab `lab-2`; this orchestrator serves lab `temper`"),
+        "{stderr}"
+    );
     // No host can take the rigs: the start fails naming them, and nothing was started.
     let status = lab.proc(o).wait_for(Duration::from_secs(60));
     let log = std::fs::read_to_string(&orch_log).unwrap();
@@ -243,11 +253,12 @@ fn an_agent_of_another_protocol_version_is_refused_naming_both_versions() {
         .filter(|e| e["event"] == "host-refused")
         .map(|e| e["reason"].as_str().unwrap().to_string())
         .collect();
-    assert_eq!(refused.len(), 1, "{refused:?}");
+    assert_eq!(refused.len(), 2, "{refused:?}");
     assert!(
         refused[0].contains(&format!("version {theirs}")),
         "{refused:?}"
     );
+    assert!(refused[1].contains("lab `lab-2`"), "{refused:?}");
     assert!(
         !journal(&out).iter().any(|e| e["event"] == "run-started"),
         "a run started"

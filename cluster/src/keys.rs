@@ -2,7 +2,7 @@
 //!
 //! | key | who declares it | what |
 //! |---|---|---|
-//! | `temper/<lab>/register` | orchestrator, queryable | an agent registers ([`crate::wire::HostInfo`]) |
+//! | `temper/*/register` | orchestrator, queryable | an agent registers ([`crate::wire::HostInfo`]); one of another lab is refused |
 //! | `temper/<lab>/alive/orchestrator` | orchestrator, liveliness token | agents see it go |
 //! | `temper/<lab>/alive/host/<host>` | agent, liveliness token | the orchestrator sees a host go |
 //! | `temper/<lab>/host/<host>/ctl` | agent, queryable | start and signal processes ([`crate::wire::Request`]) |
@@ -25,6 +25,17 @@ impl Keys {
     /// Where agents register.
     pub fn register(&self) -> String {
         format!("{}/register", self.root)
+    }
+
+    /// Where agents of any lab register: the orchestrator answers an agent of another lab
+    /// too, with a refusal that names both labs, instead of leaving it to wait in silence.
+    pub fn any_register() -> &'static str {
+        "temper/*/register"
+    }
+
+    /// The lab a key of [`Keys::any_register`] names.
+    pub fn lab_of_register(key: &str) -> Option<&str> {
+        key.strip_prefix("temper/")?.strip_suffix("/register")
     }
 
     /// The orchestrator's liveliness token.
@@ -87,5 +98,7 @@ mod tests {
         assert_eq!(k.host_of_events(&k.host_events("B")), Some("B"));
         assert_eq!(k.host_of_events(&k.host_ctl("B")), None);
         assert_eq!(k.all_events(), "temper/grasp-lab/host/*/events");
+        assert_eq!(Keys::lab_of_register(&k.register()), Some("grasp-lab"));
+        assert_eq!(Keys::lab_of_register("temper/x/alive/orchestrator"), None);
     }
 }

@@ -113,6 +113,14 @@ pub enum Refusal {
         /// The orchestrator's.
         orchestrator: u32,
     },
+    /// The agent asked for another lab.
+    #[error("the agent asked for lab `{agent}`; this orchestrator serves lab `{orchestrator}`")]
+    WrongLab {
+        /// The agent's lab.
+        agent: String,
+        /// The orchestrator's.
+        orchestrator: String,
+    },
     /// Another agent of that name is up.
     #[error("another agent named `{0}` is registered and alive")]
     NameTaken(String),

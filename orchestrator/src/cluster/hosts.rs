@@ -205,7 +205,7 @@ async fn open(
         move |e: zenoh::Error| anyhow::anyhow!("cannot {what}: {e}")
     };
     let register = z
-        .declare_queryable(keys.register())
+        .declare_queryable(Keys::any_register())
         .await
         .map_err(zerr("serve registrations"))?;
     let presence = z
@@ -225,7 +225,12 @@ async fn open(
         .map_err(zerr("declare the orchestrator alive"))?;
     let timeout = settings.lease_s.duration().max(Duration::from_secs(5));
     let tasks = vec![
-        tokio::spawn(registrar(register, alive.clone(), sinks.clone())),
+        tokio::spawn(registrar(
+            register,
+            settings.lab.clone(),
+            alive.clone(),
+            sinks.clone(),
+        )),
         tokio::spawn(watch_presence(presence, keys.clone(), alive, sinks.clone())),
         tokio::spawn(hear_hosts(host_events, keys.clone(), sinks.clone())),
         tokio::spawn(carry_requests(z, keys, requests, sinks, timeout)),
@@ -276,6 +281,19 @@ fn registration(bytes: &[u8], alive: &Alive) -> (Registered, ClusterEvent) {
     }
 }
 
+/// The refusal of an agent that asked for lab `theirs` of an orchestrator of lab `ours`.
+fn wrong_lab(theirs: &str, ours: &str, bytes: &[u8]) -> (Registered, ClusterEvent) {
+    let why = Refusal::WrongLab {
+        agent: theirs.to_string(),
+        orchestrator: ours.to_string(),
+    };
+    let peer = wire::decode::<HostInfo>(bytes).map_or_else(|_| "an agent".into(), |i| i.name);
+    (
+        Registered::Refused(why.clone()),
+        ClusterEvent::Refused { peer, why },
+    )
+}
+
 /// "pc-1 (pid 123)": this orchestrator, as agents print it.
 fn orchestrator_instance() -> String {
     let host = std::fs::read_to_string("/proc/sys/kernel/hostname").unwrap_or_default();
@@ -288,6 +306,7 @@ fn orchestrator_instance() -> String {
 
 async fn registrar(
     queryable: zenoh::query::Queryable<zenoh::handlers::FifoChannelHandler<zenoh::query::Query>>,
+    lab: String,
     alive: Alive,
     sinks: Sinks,
 ) {
@@ -296,7 +315,10 @@ async fn registrar(
             .payload()
             .map(|p| p.to_bytes().into_owned())
             .unwrap_or_default();
-        let (answer, event) = registration(&bytes, &alive);
+        let (answer, event) = match Keys::lab_of_register(query.key_expr().as_str()) {
+            Some(theirs) if theirs != lab => wrong_lab(theirs, &lab, &bytes),
+            _ => registration(&bytes, &alive),
+        };
         match wire::encode(&answer) {
             Ok(reply) => {
                 if let Err(e) = query.reply(query.key_expr().clone(), reply).await {
@@ -508,6 +530,22 @@ mod tests {
             registration(&other, &alive).0,
             Registered::Accepted { .. }
         ));
+    }
+
+    #[test]
+    fn an_agent_of_another_lab_is_refused_naming_both_labs() {
+        let bytes = wire::encode(&info("A", 1)).unwrap();
+        let (answer, event) = wrong_lab("lab-2", "grasp-lab", &bytes);
+        let why = Refusal::WrongLab {
+            agent: "lab-2".into(),
+            orchestrator: "grasp-lab".into(),
+        };
+        assert_eq!(answer, Registered::Refused(why.clone()));
+        assert!(matches!(event, ClusterEvent::Refused { peer, why: w } if peer == "A" && w == why));
+        assert_eq!(
+            why.to_string(),
+            "the agent asked for lab `lab-2`; this orchestrator serves lab `grasp-lab`"
+        );
     }
 
     #[test]
