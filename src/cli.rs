@@ -116,6 +116,10 @@ pub(crate) enum Command {
         /// temporary directory, named for the host).
         #[arg(long)]
         work_dir: Option<PathBuf>,
+        /// The lab's credentials file (`user:password` lines; the first is this agent's), as
+        /// the experiment's `[cluster] credentials` names it on the orchestrator's host.
+        #[arg(long)]
+        credentials: Option<PathBuf>,
         /// Claim another protocol version, as a build of other sources would (interop tests).
         #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
         as_protocol_version: u32,
@@ -185,7 +189,7 @@ fn parse_kind(name: &str) -> Result<ActorKind, String> {
 /// The binary's entry point.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    temper_runtime::logging::init();
+    temper_runtime::logging::init_with(temper_cluster::refusals::layer());
     match crate::commands::run_command(cli.command) {
         Ok(code) => code,
         Err(e) => {

@@ -38,6 +38,7 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             lab,
             lease_s,
             work_dir,
+            credentials,
             as_protocol_version,
         } => agent(AgentOptions {
             connect,
@@ -50,6 +51,7 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             lease: temper_protocol::Seconds::new(lease_s)
                 .map_err(|e| anyhow::anyhow!("--lease-s: {e}"))?
                 .duration(),
+            credentials,
             protocol_version: as_protocol_version,
             instance: AgentOptions::new_instance(),
         }),

@@ -72,7 +72,7 @@ fn run_on_o(lab: &Lab, exp: &Path, out: &Path) -> std::process::Command {
 
 /// `temper agent` for `host`, isolated as a machine of its own.
 fn agent(lab: &Lab, host: &str, extra: &[&str]) -> std::process::Command {
-    let mut cmd = lab.temper_isolated_on(host);
+    let mut cmd = lab.temper_isolated_on(host, None);
     cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
         .args(["--name", host, "--labels", "sim"])
         .args(extra);
@@ -413,7 +413,11 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
     let reference = on_one_host(&sized(&dir, "one-host", false, 4, 40), &dir.join("one"));
 
     lab.spawn(agent(&lab, "A", &[]), Stdio::null());
-    lab.spawn(agent(&lab, "B", &[]), Stdio::null());
+    // B's agent says on stdout when it has stopped what it ran for a lost orchestrator.
+    let b_says = dir.join("agent-B.out");
+    let mut cmd = agent(&lab, "B", &[]);
+    cmd.stdout(std::fs::File::create(&b_says).unwrap());
+    lab.spawn_keeping_stdout(cmd, Stdio::null());
     let out = dir.join("lab");
     let log = dir.join("orch.log");
     let cmd = run_on_o(&lab, &sized(&dir, "lab", true, 4, 40), &out);
@@ -431,10 +435,17 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
     );
     lab.partition("B");
     let cut = Instant::now();
-    until(Duration::from_secs(30), "B's learners stopping", || {
-        learners_of(b) == 0
-    });
+    until(
+        Duration::from_secs(30),
+        "B's agent stopping what it ran",
+        || std::fs::read_to_string(&b_says).is_ok_and(|t| t.contains("its processes are stopped")),
+    );
     let stopped = cut.elapsed();
+    assert_eq!(
+        learners_of(b),
+        0,
+        "B says it stopped, but a learner of B runs"
+    );
     until(Duration::from_secs(30), "the orchestrator losing B", || {
         journal_text().contains("\"host-lost\"")
     });
@@ -605,4 +616,76 @@ fn an_experiment_whose_every_host_is_lost_for_good_fails_naming_them_and_reports
     assert!(report.contains("- host A lost"), "{report}");
     let domain = orchestrator_domain(lab.proc(o).pid());
     assert!(shm_left(&domain).is_empty(), "{:?}", shm_left(&domain));
+}
+
+#[test]
+fn a_lab_with_credentials_admits_its_agents_and_refuses_one_without_them_by_name() {
+    let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
+        return;
+    };
+    let dir = scratch("hosts-credentials");
+    let share = dir.join("share");
+    std::fs::create_dir_all(&share).unwrap();
+    std::fs::write(share.join("lab.credentials"), "lab:s3cret\n").unwrap();
+    std::fs::write(share.join("stolen.credentials"), "lab:guess\n").unwrap();
+    // Beyond loopback with credentials, and no plain_tcp: only the lab's agents get in.
+    let exp = dir.join("cred.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"cred\"\nkind = \"coin\"\nseed = 5\n\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
+             episodes = 12\ngreedy_episodes = 2\n\n[cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\n\
+             credentials = \"{}\"\nhosts_s = 60.0\n\n[[rigs]]\nid = \"rig0\"\nkind = \"sim\"\nhost = \"A\"\n",
+            share.join("lab.credentials").display()
+        ),
+    )
+    .unwrap();
+    let out = dir.join("lab");
+    let log = dir.join("orch.log");
+    let o = lab.spawn(
+        run_on_o(&lab, &exp, &out),
+        Stdio::from(std::fs::File::create(&log).unwrap()),
+    );
+    let on = |host: &str, file: &str| {
+        let mut cmd = lab.temper_isolated_on(host, Some(&share));
+        cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
+            .args(["--name", host, "--credentials", &format!("/srv/{file}")]);
+        cmd
+    };
+    let (status, stdout, stderr) = run(on("B", "stolen.credentials"), Duration::from_secs(60));
+    assert_eq!(status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr
+            .contains("the orchestrator refused host `B`: it does not have the lab's credentials"),
+        "{stderr}"
+    );
+    lab.spawn(on("A", "lab.credentials"), Stdio::null());
+    let status = lab.proc(o).wait_for(LIMIT);
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(status.success(), "{text}");
+    let events = journal(&out);
+    let refused: Vec<&str> = events
+        .iter()
+        .filter(|e| e["event"] == "host-refused")
+        .filter_map(|e| e["reason"].as_str())
+        .collect();
+    assert!(
+        refused
+            .iter()
+            .any(|r| r.contains("does not have the lab's credentials")
+                && r.contains("Invalid password")),
+        "{refused:?}"
+    );
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "host-joined" && e["host"] == "A"),
+        "A was not admitted"
+    );
+    assert!(
+        !events
+            .iter()
+            .any(|e| e["event"] == "host-joined" && e["host"] == "B"),
+        "B got in without the lab's credentials"
+    );
 }

@@ -9,12 +9,16 @@
 //! - [`settings`]: the `[cluster]` section of an experiment file and an agent's endpoints.
 //! - [`session`]: a zenoh session opened from those settings, and nothing else.
 //! - [`keys`]: every key expression, under one lab's namespace.
+//! - [`credentials`] and [`refusals`]: the lab's user-password file, and zenoh's refusals of
+//!   peers without it, tapped from its log.
 //! - [`wire`]: the messages, each framed with a magic and the protocol version, so a peer of
 //!   another version is refused with both versions named instead of misread.
 
 #![warn(missing_docs)]
 
+pub mod credentials;
 pub mod keys;
+pub mod refusals;
 pub mod session;
 pub mod settings;
 pub mod wire;

@@ -5,21 +5,28 @@
 
 use std::time::Duration;
 
+use crate::credentials::Credentials;
 use crate::keys::Keys;
 use crate::settings::Endpoint;
 
 /// What a session is for, and so which endpoints it opens.
 #[derive(Debug, Clone, Copy)]
 pub enum Role<'a> {
-    /// The orchestrator: listens on these endpoints, dials nobody.
+    /// The orchestrator: listens on these endpoints, dials nobody; with credentials, admits
+    /// only peers that prove a line of the file.
     Orchestrator {
         /// Its listen endpoints.
         listen: &'a [Endpoint],
+        /// The lab's credentials.
+        credentials: Option<&'a Credentials>,
     },
-    /// An agent: dials the orchestrator, listens nowhere (no open port on a rig PC).
+    /// An agent: dials the orchestrator, listens nowhere (no open port on a rig PC); with
+    /// credentials, proves the file's first line.
     Agent {
         /// The orchestrator's endpoints.
         connect: &'a [Endpoint],
+        /// The lab's credentials.
+        credentials: Option<&'a Credentials>,
     },
 }
 
@@ -50,9 +57,35 @@ pub fn config(role: Role<'_>, lease: Duration) -> Result<zenoh::Config, SessionE
         let quoted: Vec<String> = eps.iter().map(|e| format!("\"{e}\"")).collect();
         format!("[{}]", quoted.join(","))
     };
-    let (listen, connect) = match role {
-        Role::Orchestrator { listen } => (list(listen), "[]".to_string()),
-        Role::Agent { connect } => ("[]".to_string(), list(connect)),
+    // A JSON string literal is a JSON5 one.
+    let quoted = |s: &str| serde_json::Value::from(s).to_string();
+    let (listen, connect, auth) = match role {
+        Role::Orchestrator {
+            listen,
+            credentials,
+        } => (
+            list(listen),
+            "[]".to_string(),
+            credentials.map(|c| {
+                vec![(
+                    "transport/auth/usrpwd/dictionary_file",
+                    quoted(&c.path.display().to_string()),
+                )]
+            }),
+        ),
+        Role::Agent {
+            connect,
+            credentials,
+        } => (
+            "[]".to_string(),
+            list(connect),
+            credentials.map(|c| {
+                vec![
+                    ("transport/auth/usrpwd/user", quoted(&c.user)),
+                    ("transport/auth/usrpwd/password", quoted(&c.password)),
+                ]
+            }),
+        ),
     };
     let lease_ms = lease.as_millis().max(100).to_string();
     let keys = [
@@ -70,7 +103,7 @@ pub fn config(role: Role<'_>, lease: Duration) -> Result<zenoh::Config, SessionE
         ("transport/link/tx/keep_alive", "4".into()),
     ];
     let mut c = zenoh::Config::default();
-    for (key, value) in keys {
+    for (key, value) in keys.into_iter().chain(auth.into_iter().flatten()) {
         c.insert_json5(key, &value)
             .map_err(|e| SessionError::Config {
                 key: format!("{key} = {value}"),
@@ -90,8 +123,8 @@ impl Session {
     /// Opens a session of `role` in `lab`.
     pub async fn open(role: Role<'_>, lab: &str, lease: Duration) -> Result<Self, SessionError> {
         let endpoints = match role {
-            Role::Orchestrator { listen } => listen,
-            Role::Agent { connect } => connect,
+            Role::Orchestrator { listen, .. } => listen,
+            Role::Agent { connect, .. } => connect,
         };
         let z = zenoh::open(config(role, lease)?)
             .await
@@ -138,7 +171,14 @@ mod tests {
     #[test]
     fn an_agent_dials_only_the_orchestrator_and_scouts_nothing() {
         let orch: Vec<Endpoint> = vec!["tcp/10.200.0.1:7447".parse().unwrap()];
-        let c = config(Role::Agent { connect: &orch }, Duration::from_secs(1)).unwrap();
+        let c = config(
+            Role::Agent {
+                connect: &orch,
+                credentials: None,
+            },
+            Duration::from_secs(1),
+        )
+        .unwrap();
         assert_eq!(get(&c, "mode"), "\"peer\"");
         assert_eq!(get(&c, "scouting/multicast/enabled"), "false");
         assert_eq!(get(&c, "scouting/gossip/enabled"), "false");
@@ -156,7 +196,10 @@ mod tests {
     fn the_orchestrator_listens_where_it_is_told_and_dials_nobody() {
         let listen: Vec<Endpoint> = vec!["tcp/127.0.0.1:7447".parse().unwrap()];
         let c = config(
-            Role::Orchestrator { listen: &listen },
+            Role::Orchestrator {
+                listen: &listen,
+                credentials: None,
+            },
             Duration::from_millis(20),
         )
         .unwrap();
@@ -164,5 +207,36 @@ mod tests {
         assert!(!get(&c, "connect/endpoints").contains("tcp/"));
         // A lease under 100 ms would drop healthy links on a loaded machine.
         assert_eq!(get(&c, "transport/link/tx/lease"), "100");
+    }
+
+    #[test]
+    fn credentials_become_zenohs_dictionary_and_an_agents_user_and_password() {
+        let cred = Credentials {
+            path: "/etc/temper/lab \"1\".credentials".into(),
+            user: "lab".into(),
+            password: "s3\"cret".into(),
+        };
+        let eps: Vec<Endpoint> = vec!["tcp/10.200.0.1:7447".parse().unwrap()];
+        let o = config(
+            Role::Orchestrator {
+                listen: &eps,
+                credentials: Some(&cred),
+            },
+            Duration::from_secs(1),
+        )
+        .unwrap();
+        assert!(
+            get(&o, "transport/auth/usrpwd/dictionary_file").contains("lab \\\"1\\\".credentials")
+        );
+        let a = config(
+            Role::Agent {
+                connect: &eps,
+                credentials: Some(&cred),
+            },
+            Duration::from_secs(1),
+        )
+        .unwrap();
+        assert_eq!(get(&a, "transport/auth/usrpwd/user"), "\"lab\"");
+        assert_eq!(get(&a, "transport/auth/usrpwd/password"), "\"s3\\\"cret\"");
     }
 }

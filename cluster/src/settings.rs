@@ -6,15 +6,20 @@
 //! listen = ["tcp/10.0.0.1:7447"]    # the orchestrator's endpoints (default: loopback only)
 //! lease_s = 1.0                     # a host unheard of this long is lost (zenoh's link lease)
 //! hosts_s = 30.0                    # how long the start waits for the hosts its rigs need
-//! plain_tcp = true                  # listening beyond loopback without credentials: say so
+//! credentials = "lab.credentials"   # `user:password` lines: agents must prove they are the lab's
+//! plain_tcp = true                  # or: listening beyond loopback without credentials, said so
 //! ```
 
 use std::fmt;
 use std::net::SocketAddr;
 use std::str::FromStr;
 
+use std::path::PathBuf;
+
 use serde::{Deserialize, Serialize};
 use temper_protocol::Seconds;
+
+use crate::credentials::Credentials;
 
 /// The orchestrator's default listen endpoint: loopback only, so nothing is reachable from
 /// another host unless the experiment file says so.
@@ -104,6 +109,10 @@ pub struct ClusterSettings {
     pub lease_s: Seconds,
     /// How long the start waits for the hosts the rigs' placement needs.
     pub hosts_s: Seconds,
+    /// The lab's credentials file (see [`crate::credentials`]): an agent without them cannot
+    /// open a session with the orchestrator.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub credentials: Option<PathBuf>,
     /// Listening beyond loopback with no credentials must be asked for by name.
     pub plain_tcp: bool,
 }
@@ -115,6 +124,7 @@ impl Default for ClusterSettings {
             listen: vec![DEFAULT_LISTEN.parse().expect("the default endpoint parses")],
             lease_s: Seconds::lit(1.0),
             hosts_s: Seconds::lit(30.0),
+            credentials: None,
             plain_tcp: false,
         }
     }
@@ -132,9 +142,12 @@ pub enum SettingsError {
     /// A non-loopback endpoint with no credentials and no `plain_tcp = true`.
     #[error(
         "cluster.listen `{0}` is reachable from other hosts, and this lab has no credentials: \
-         set `plain_tcp = true` in [cluster] to accept plain TCP from the network"
+         give [cluster] `credentials`, or set `plain_tcp = true` to accept any peer"
     )]
     PlainTcp(Endpoint),
+    /// The credentials file cannot be used.
+    #[error("cluster.credentials: {0}")]
+    Credentials(#[from] crate::credentials::CredentialsError),
 }
 
 impl ClusterSettings {
@@ -146,10 +159,21 @@ impl ClusterSettings {
         }
         if let Some(e) = self.listen.iter().find(|e| !e.is_loopback())
             && !self.plain_tcp
+            && self.credentials.is_none()
         {
             return Err(SettingsError::PlainTcp(*e));
         }
+        self.credentials()?;
         Ok(())
+    }
+
+    /// The lab's credentials, read and checked, if it has any.
+    pub fn credentials(&self) -> Result<Option<Credentials>, SettingsError> {
+        Ok(self
+            .credentials
+            .as_deref()
+            .map(Credentials::read)
+            .transpose()?)
     }
 }
 
@@ -211,6 +235,20 @@ mod tests {
         assert!(err.contains("plain_tcp = true"), "{err}");
         s.plain_tcp = true;
         s.validate().unwrap();
+        // Credentials do instead, once their file reads.
+        s.plain_tcp = false;
+        s.credentials = Some(PathBuf::from("/nonexistent/lab.credentials"));
+        let err = s.validate().unwrap_err().to_string();
+        assert!(
+            err.starts_with("cluster.credentials: credentials file /nonexistent"),
+            "{err}"
+        );
+        let file =
+            std::env::temp_dir().join(format!("temper-lab-{}.credentials", std::process::id()));
+        std::fs::write(&file, "lab:s3cret\n").unwrap();
+        s.credentials = Some(file.clone());
+        s.validate().unwrap();
+        std::fs::remove_file(file).unwrap();
     }
 
     #[test]

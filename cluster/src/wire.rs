@@ -113,6 +113,9 @@ pub enum Refusal {
         /// The orchestrator's.
         orchestrator: u32,
     },
+    /// The peer does not have the lab's credentials (zenoh refused it in its handshake).
+    #[error("it does not have the lab's credentials (zenoh: {0})")]
+    Credentials(String),
     /// The agent asked for another lab.
     #[error("the agent asked for lab `{agent}`; this orchestrator serves lab `{orchestrator}`")]
     WrongLab {

@@ -128,14 +128,18 @@ impl Lab {
     /// A `temper` command that runs on `host` as on a machine of its own: its own network
     /// namespace and a private mount namespace with empty tmpfs over `/tmp` and `/dev/shm`.
     /// The binary is bind-mounted at `/mnt` first (it may live under `/tmp`), so the agent's
-    /// children start from `/mnt/temper`. Everything the command starts dies with it
-    /// (`unshare --kill-child`).
-    pub fn temper_isolated_on(&self, host: &str) -> Command {
+    /// children start from `/mnt/temper`; `share`, if given, is bind-mounted at `/srv` (files
+    /// a lab copies onto each host, such as its credentials). Everything the command starts
+    /// dies with it (`unshare --kill-child`).
+    pub fn temper_isolated_on(&self, host: &str, share: Option<&Path>) -> Command {
         let h = self.host(host);
         let bin = Path::new(env!("CARGO_BIN_EXE_temper"));
         let dir = bin.parent().expect("the binary has a folder");
+        let share = share.map_or(String::new(), |s| {
+            format!("mount --bind '{}' /srv && ", s.display())
+        });
         let script = format!(
-            "mount --bind '{}' /mnt && mount -t tmpfs -o mode=1777 tmpfs /tmp && \
+            "mount --bind '{}' /mnt && {share}mount -t tmpfs -o mode=1777 tmpfs /tmp && \
              mount -t tmpfs -o mode=1777 tmpfs /dev/shm && exec /mnt/{} \"$@\"",
             dir.display(),
             bin.file_name().expect("a file name").to_string_lossy()
@@ -147,9 +151,16 @@ impl Lab {
         cmd
     }
 
-    /// Starts `cmd` as one of the lab's processes (killed with its group on drop).
+    /// Starts `cmd` as one of the lab's processes (killed with its group on drop), its
+    /// stdout discarded.
     pub fn spawn(&mut self, mut cmd: Command, stderr: Stdio) -> usize {
-        cmd.stdout(Stdio::null()).stderr(stderr);
+        cmd.stdout(Stdio::null());
+        self.spawn_keeping_stdout(cmd, stderr)
+    }
+
+    /// [`Lab::spawn`], with the stdout `cmd` was given.
+    pub fn spawn_keeping_stdout(&mut self, mut cmd: Command, stderr: Stdio) -> usize {
+        cmd.stderr(stderr);
         self.procs.push(Guard::spawn(cmd));
         self.procs.len() - 1
     }

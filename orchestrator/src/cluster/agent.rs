@@ -48,6 +48,8 @@ pub struct AgentOptions {
     pub lease: Duration,
     /// Where the agent keeps the files of the processes it runs.
     pub work_dir: PathBuf,
+    /// The lab's credentials file (`user:password`; its first line is this agent's).
+    pub credentials: Option<PathBuf>,
     /// The protocol version it claims: this build's, except in tests of the refusal.
     pub protocol_version: u32,
     /// This start of the agent ([`AgentOptions::new_instance`]).
@@ -94,9 +96,18 @@ pub async fn run(opts: AgentOptions) -> Result<(), AgentError> {
             opts.work_dir.display()
         )
     })?;
+    let credentials = opts
+        .credentials
+        .as_deref()
+        .map(temper_cluster::credentials::Credentials::read)
+        .transpose()
+        .map_err(anyhow::Error::from)?;
+    // Before the session dials: its first handshake may be refused already.
+    let refusals = temper_cluster::refusals::subscribe();
     let session = Session::open(
         Role::Agent {
             connect: &opts.connect,
+            credentials: credentials.as_ref(),
         },
         &opts.lab,
         opts.lease,
@@ -107,10 +118,11 @@ pub async fn run(opts: AgentOptions) -> Result<(), AgentError> {
         int: signal(SignalKind::interrupt()).map_err(anyhow::Error::from)?,
         term: signal(SignalKind::terminate()).map_err(anyhow::Error::from)?,
     };
+    let mut refusals = refusals;
     let mut adoption = 0u32;
     let ended = loop {
         adoption += 1;
-        match adopt(&session, &opts, adoption, &mut signals).await {
+        match adopt(&session, &opts, adoption, &mut signals, &mut refusals).await {
             Ok(Some(lost)) => println!(
                 "temper agent {}: {lost}; its processes are stopped, waiting to register again",
                 opts.name
@@ -149,6 +161,7 @@ async fn adopt(
     opts: &AgentOptions,
     adoption: u32,
     signals: &mut Signals,
+    refusals: &mut tokio::sync::mpsc::UnboundedReceiver<String>,
 ) -> Result<Option<String>, AgentError> {
     let keys = session.keys();
     let z = session.z();
@@ -164,7 +177,7 @@ async fn adopt(
         .map_err(zerr("publish events"))?;
     let orchestrator = tokio::select! {
         _ = signals.recv() => return Ok(None),
-        r = register(session, opts) => r?,
+        r = register(session, opts, refusals) => r?,
     };
     println!(
         "temper agent {}: registered with {orchestrator} (lab {})",
@@ -219,11 +232,24 @@ fn memory_bytes() -> u64 {
 /// Registers until the orchestrator answers: its instance on acceptance, the refusal as an
 /// error. Says once a while that it waits, naming the endpoints, so a host that connects to
 /// nothing is never silent about it.
-async fn register(session: &Session, opts: &AgentOptions) -> Result<String, AgentError> {
+async fn register(
+    session: &Session,
+    opts: &AgentOptions,
+    refusals: &mut tokio::sync::mpsc::UnboundedReceiver<String>,
+) -> Result<String, AgentError> {
     let payload = wire::encode_as(opts.protocol_version, &host_info(opts))
         .map_err(|e| anyhow::anyhow!("cannot encode the registration: {e}"))?;
     let mut tries = 0u32;
     loop {
+        // The orchestrator closes the handshake of an agent without the lab's credentials.
+        if let Ok(line) = refusals.try_recv() {
+            return Err(AgentError::Refused {
+                host: opts.name.clone(),
+                why: Refusal::Credentials(format!(
+                    "{line}: this agent's --credentials are not the lab's, or it has none"
+                )),
+            });
+        }
         let replies = session
             .z()
             .get(session.keys().register())
@@ -590,6 +616,7 @@ mod tests {
             lab: "temper".into(),
             lease: Duration::from_secs(1),
             work_dir: PathBuf::from("/tmp"),
+            credentials: None,
             protocol_version: temper_protocol::PROTOCOL_VERSION,
             instance: 9,
         };

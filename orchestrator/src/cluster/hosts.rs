@@ -189,9 +189,14 @@ async fn open(
     sinks: Sinks,
     requests: UnboundedReceiver<(String, Request)>,
 ) -> anyhow::Result<Opened> {
+    let credentials = settings.credentials()?;
+    // zenoh refuses a peer without the lab's credentials in its handshake and says so only in
+    // its log: the tap hands each refusal on, to be journaled.
+    let refusals = temper_cluster::refusals::subscribe();
     let session = Session::open(
         Role::Orchestrator {
             listen: &settings.listen,
+            credentials: credentials.as_ref(),
         },
         &settings.lab,
         settings.lease_s.duration(),
@@ -233,6 +238,7 @@ async fn open(
         )),
         tokio::spawn(watch_presence(presence, keys.clone(), alive, sinks.clone())),
         tokio::spawn(hear_hosts(host_events, keys.clone(), sinks.clone())),
+        tokio::spawn(journal_refusals(refusals, sinks.clone())),
         tokio::spawn(carry_requests(z, keys, requests, sinks, timeout)),
     ];
     Ok((session, token, tasks))
@@ -350,6 +356,24 @@ async fn watch_presence(
         };
         alive.lock().expect("the registrar's lock").remove(host);
         if !sinks.cluster(ClusterEvent::Lost(host.to_string())) {
+            return;
+        }
+    }
+}
+
+/// Passes each peer zenoh refused for its credentials on as a refusal, each reason once (a
+/// refused agent dials again every second).
+async fn journal_refusals(mut refusals: UnboundedReceiver<String>, sinks: Sinks) {
+    let mut told = std::collections::BTreeSet::new();
+    while let Some(line) = refusals.recv().await {
+        if !line.starts_with("UsrPwd") || !told.insert(line.clone()) {
+            continue;
+        }
+        let event = ClusterEvent::Refused {
+            peer: "a peer".into(),
+            why: Refusal::Credentials(line),
+        };
+        if !sinks.cluster(event) {
             return;
         }
     }

@@ -101,9 +101,11 @@ impl Supervisor<'_> {
     /// `host` is lost, and whatever ran there with it: a host fault, never a failure of the
     /// experiment. Its rigs are unreachable; each run whose learner ran there has its lease
     /// revoked and its attempt aborted (not counted against the run's attempts), and asks for
-    /// a lease again only once the host's agent has certainly stopped that learner: one link
-    /// lease after the loss (the agent sees the orchestrator go as soon as the orchestrator
-    /// sees it go, and kills its learners at once).
+    /// a lease again only once the host's agent has certainly stopped that learner: two link
+    /// leases after the loss. The agent sees the orchestrator go about when the orchestrator
+    /// sees it go (each side drops the link a lease after its last keep-alive, sent every
+    /// quarter lease) and kills its learners at once; the second lease is the margin for a
+    /// loaded host.
     fn host_lost(&mut self, host: &str) -> Step {
         if self.lost_hosts.contains_key(host) {
             return Ok(None);
@@ -122,7 +124,7 @@ impl Supervisor<'_> {
             .exp
             .cluster
             .as_ref()
-            .map_or(Duration::ZERO, |c| c.lease_s.duration());
+            .map_or(Duration::ZERO, |c| 2 * c.lease_s.duration());
         let until = Instant::now() + fence;
         for p in &gone {
             if let Purpose::Learner { run, .. } = p.purpose
