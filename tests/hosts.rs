@@ -266,14 +266,16 @@ fn agents_of_another_protocol_version_or_lab_are_refused_naming_both() {
 }
 
 /// The pid of host `host`'s `temper agent`.
-fn agent_pid(host: &str) -> Option<u32> {
+fn agent_pid(lab: &Lab, host: &str) -> Option<u32> {
     processes_with_arg("agent")
         .into_iter()
-        .find(|(_, a)| {
-            // Not `ip netns exec …` or `unshare …` that started it: the temper process itself.
+        .find(|(pid, a)| {
+            // Not `ip netns exec …` or `unshare …` that started it: the temper process itself,
+            // and this lab's (tests of other labs run agents of the same names meanwhile).
             a.first().is_some_and(|exe| exe.ends_with("/temper"))
                 && a.get(1).is_some_and(|x| x == "agent")
                 && a.windows(2).any(|w| w[0] == "--name" && w[1] == host)
+                && lab.runs_on(*pid, host)
         })
         .map(|(pid, _)| pid)
 }
@@ -423,9 +425,9 @@ fn a_partitioned_host_stops_its_learners_and_its_records_are_fenced() {
     let cmd = run_on_o(&lab, &sized(&dir, "lab", true, 4, 40), &out);
     let o = lab.spawn(cmd, Stdio::from(std::fs::File::create(&log).unwrap()));
     until(Duration::from_secs(60), "B's agent", || {
-        agent_pid("B").is_some()
+        agent_pid(&lab, "B").is_some()
     });
-    let b = agent_pid("B").unwrap();
+    let b = agent_pid(&lab, "B").unwrap();
     let journal_text = || std::fs::read_to_string(out.join("journal.jsonl")).unwrap_or_default();
     // Cut B off while a run's learner drives one of its rigs.
     until(
@@ -540,7 +542,7 @@ fn an_orchestrator_killed_with_its_agents_up_resumes_and_readopts_them() {
     lab.proc(o).signal(libc::SIGKILL);
     let _ = lab.proc(o).child.wait();
     // Each agent stops what it ran once the orchestrator is gone.
-    let agents = [agent_pid("A").unwrap(), agent_pid("B").unwrap()];
+    let agents = [agent_pid(&lab, "A").unwrap(), agent_pid(&lab, "B").unwrap()];
     until(
         Duration::from_secs(30),
         "the agents stopping their learners",
@@ -659,6 +661,21 @@ fn a_lab_with_credentials_admits_its_agents_and_refuses_one_without_them_by_name
             .contains("the orchestrator refused host `B`: it does not have the lab's credentials"),
         "{stderr}"
     );
+    // An agent with no credentials at all is refused the same way.
+    let mut bare = lab.temper_isolated_on("B", None);
+    bare.args([
+        "agent",
+        "--connect",
+        &format!("tcp/{SUBNET}.1:7447"),
+        "--name",
+        "B",
+    ]);
+    let (status, stdout, stderr) = run(bare, Duration::from_secs(60));
+    assert_eq!(status.code(), Some(2), "{stdout}\n{stderr}");
+    assert!(
+        stderr.contains("does not have the lab's credentials"),
+        "{stderr}"
+    );
     lab.spawn(on("A", "lab.credentials"), Stdio::null());
     let status = lab.proc(o).wait_for(LIMIT);
     let text = std::fs::read_to_string(&log).unwrap();
@@ -669,13 +686,14 @@ fn a_lab_with_credentials_admits_its_agents_and_refuses_one_without_them_by_name
         .filter(|e| e["event"] == "host-refused")
         .filter_map(|e| e["reason"].as_str())
         .collect();
-    assert!(
-        refused
-            .iter()
-            .any(|r| r.contains("does not have the lab's credentials")
-                && r.contains("Invalid password")),
-        "{refused:?}"
-    );
+    for reason in ["Invalid password", "Expected extension"] {
+        assert!(
+            refused
+                .iter()
+                .any(|r| r.contains("does not have the lab's credentials") && r.contains(reason)),
+            "{reason} not journaled: {refused:?}"
+        );
+    }
     assert!(
         events
             .iter()

@@ -170,6 +170,15 @@ impl Lab {
         &mut self.procs[i]
     }
 
+    /// Whether process `pid` runs in `host`'s network namespace (its `ns/net` is the netns
+    /// file `ip netns add` made).
+    pub fn runs_on(&self, pid: u32, host: &str) -> bool {
+        use std::os::unix::fs::MetadataExt;
+        let ns = |p: String| std::fs::metadata(p).map(|m| (m.dev(), m.ino())).ok();
+        let want = ns(format!("/run/netns/{}", self.host(host).netns));
+        want.is_some() && ns(format!("/proc/{pid}/ns/net")) == want
+    }
+
     /// Cuts `host` off the switch (a pulled cable).
     pub fn partition(&self, host: &str) {
         let h = self.host(host);

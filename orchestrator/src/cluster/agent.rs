@@ -102,8 +102,13 @@ pub async fn run(opts: AgentOptions) -> Result<(), AgentError> {
         .map(temper_cluster::credentials::Credentials::read)
         .transpose()
         .map_err(anyhow::Error::from)?;
-    // Before the session dials: its first handshake may be refused already.
-    let refusals = temper_cluster::refusals::subscribe();
+    // Before the session dials: its first handshake may be refused already, and Ctrl-C may
+    // come while it dials.
+    let mut refusals = temper_cluster::refusals::subscribe();
+    let mut signals = Signals {
+        int: signal(SignalKind::interrupt()).map_err(anyhow::Error::from)?,
+        term: signal(SignalKind::terminate()).map_err(anyhow::Error::from)?,
+    };
     let session = Session::open(
         Role::Agent {
             connect: &opts.connect,
@@ -114,11 +119,6 @@ pub async fn run(opts: AgentOptions) -> Result<(), AgentError> {
     )
     .await
     .map_err(anyhow::Error::from)?;
-    let mut signals = Signals {
-        int: signal(SignalKind::interrupt()).map_err(anyhow::Error::from)?,
-        term: signal(SignalKind::terminate()).map_err(anyhow::Error::from)?,
-    };
-    let mut refusals = refusals;
     let mut adoption = 0u32;
     let ended = loop {
         adoption += 1;
