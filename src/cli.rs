@@ -105,6 +105,10 @@ pub(crate) enum Command {
         /// host that has them all.
         #[arg(long, value_delimiter = ',')]
         labels: Vec<String>,
+        /// The real rigs wired to this host: a TOML file of `[[rigs]]` tables, each with the
+        /// `id` the experiment's `kind = "real"` rig has (its `host` names this agent).
+        #[arg(long)]
+        rigs: Option<PathBuf>,
         /// The lab's name (the experiment's `[cluster] lab`).
         #[arg(long, default_value = "temper")]
         lab: String,
@@ -120,6 +124,11 @@ pub(crate) enum Command {
         /// the experiment's `[cluster] credentials` names it on the orchestrator's host.
         #[arg(long)]
         credentials: Option<PathBuf>,
+        /// Benchmarks only: start no process, and play each one the orchestrator asks for with
+        /// a stand-in (rig actors that only send heartbeats, self-tests that pass, coin
+        /// learners that send a synthetic episode every this many ms).
+        #[arg(long)]
+        stand_in_record_ms: Option<f64>,
         /// Claim another protocol version, as a build of other sources would (interop tests).
         #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
         as_protocol_version: u32,
@@ -127,7 +136,7 @@ pub(crate) enum Command {
     /// Run one actor process (the orchestrator starts these; a lab host may start them by hand).
     Actor {
         /// Which actor: simulator, gripper-driver, arm-driver, camera, perception,
-        /// grasp-planning or learner.
+        /// grasp-planning, learner or presenter.
         #[arg(value_parser = parse_kind)]
         kind: ActorKind,
         /// The iceoryx2 domain (prefix) of the deployment.

@@ -23,6 +23,7 @@ fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
         ActorKind::Learner => temper_learner::run(args),
         ActorKind::Perception => temper_perception::run(args),
         ActorKind::GraspPlanning => temper_grasp_planning::run(args),
+        ActorKind::Presenter => temper_orchestrator::deployment::presenter::run(args),
         ActorKind::Orchestrator => {
             anyhow::bail!("`orchestrator` is the control plane, not an actor: use `temper run`")
         }
@@ -35,10 +36,12 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             connect,
             name,
             labels,
+            rigs,
             lab,
             lease_s,
             work_dir,
             credentials,
+            stand_in_record_ms,
             as_protocol_version,
         } => agent(AgentOptions {
             connect,
@@ -46,7 +49,11 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 .unwrap_or_else(|| std::env::temp_dir().join(format!("temper-agent-{name}"))),
             name,
             labels,
-            real_rigs: Vec::new(),
+            real_rigs: rigs
+                .as_deref()
+                .map(cluster_agent::read_rigs_file)
+                .transpose()?
+                .unwrap_or_default(),
             lab,
             lease: temper_protocol::Seconds::new(lease_s)
                 .map_err(|e| anyhow::anyhow!("--lease-s: {e}"))?
@@ -54,6 +61,13 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             credentials,
             protocol_version: as_protocol_version,
             instance: AgentOptions::new_instance(),
+            stand_in: stand_in_record_ms
+                .map(|ms| {
+                    temper_protocol::Seconds::new(ms / 1000.0)
+                        .map(|s| s.duration())
+                        .map_err(|e| anyhow::anyhow!("--stand-in-record-ms: {e}"))
+                })
+                .transpose()?,
         }),
         Command::Actor {
             kind,

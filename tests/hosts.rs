@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
+use common::cyton::Cyton;
 use common::hosts::{Lab, SUBNET};
 use common::*;
 
@@ -706,4 +707,154 @@ fn a_lab_with_credentials_admits_its_agents_and_refuses_one_without_them_by_name
             .any(|e| e["event"] == "host-joined" && e["host"] == "B"),
         "B got in without the lab's credentials"
     );
+}
+
+/// A real S0 rig (the emulated Cyton on two ports, a recorded frame as its camera) wired to
+/// agent host A, placed with `host = "A"`: its presenter, drivers, camera and learners all run
+/// on A, with the same bytes as on one host. A partition of A mid-run leaves the rig safe
+/// (every servo's torque off, the gripper open: read back over its port while A is cut off);
+/// once healed, A tests the rig again and the experiment ends with the bytes of one host, and
+/// no record of a revoked lease journaled.
+#[test]
+fn a_real_rig_on_an_agent_runs_s0_there_and_is_left_safe_on_a_partition() {
+    let Some(mut lab) = Lab::new(&["O", "A"]) else {
+        return;
+    };
+    let dir = scratch("hosts-real-rig");
+    // What A's PC holds: the recording of its camera and the list of its rigs, at /srv.
+    let share = dir.join("share");
+    let cyton = Cyton::start(&dir, "hostcyton", &share.join("recordings"));
+    std::fs::write(share.join("rigs.toml"), "[[rigs]]\nid = \"cyton0\"\n").unwrap();
+    let exp = |name: &str, cluster: bool| {
+        let mut text = format!(
+            "name = \"{name}\"\nkind = \"graspability\"\nseed = 3\n[graspability]\n\
+             objects = [\"pin\"]\nseeds = 3\nresolution = [320, 240]\n\
+             [[graspability.methods]]\nmethod = \"M4\"\ngamma = [100.0]\n"
+        );
+        if cluster {
+            text.push_str(&format!(
+                "[cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\nplain_tcp = true\nhosts_s = 120.0\n"
+            ));
+            text.push_str(&cyton.rig_table(Path::new("/srv/recordings"), "host = \"A\""));
+        } else {
+            text.push_str(&cyton.rig_table(&cyton.recordings, ""));
+        }
+        let path = dir.join(format!("{name}.toml"));
+        std::fs::write(&path, text).unwrap();
+        path
+    };
+    let reference = {
+        let out = dir.join("one");
+        let mut cmd = temper();
+        cmd.arg("run")
+            .arg(exp("one-host", false))
+            .arg("--out")
+            .arg(&out);
+        let (status, stdout, stderr) = run(cmd, LIMIT);
+        assert!(status.success(), "{stdout}\n{stderr}");
+        s0_outputs(&out)
+    };
+
+    let a_says = dir.join("agent-A.out");
+    let mut cmd = lab.temper_isolated_on("A", Some(&share));
+    cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
+        .args([
+            "--name",
+            "A",
+            "--labels",
+            "cyton",
+            "--rigs",
+            "/srv/rigs.toml",
+        ])
+        .stdout(std::fs::File::create(&a_says).unwrap());
+    let a_log = dir.join("agent-A.log");
+    lab.spawn_keeping_stdout(cmd, Stdio::from(std::fs::File::create(&a_log).unwrap()));
+    let out = dir.join("lab");
+    let log = dir.join("orch.log");
+    let o = lab.spawn(
+        run_on_o(&lab, &exp("lab", true), &out),
+        Stdio::from(std::fs::File::create(&log).unwrap()),
+    );
+    until(Duration::from_secs(60), "A's agent", || {
+        agent_pid(&lab, "A").is_some()
+    });
+    let a = agent_pid(&lab, "A").unwrap();
+    let journal_text = || std::fs::read_to_string(out.join("journal.jsonl")).unwrap_or_default();
+    until(LIMIT, "a trial of the rig on A", || {
+        journal_text().contains("\"event\":\"trial\"") && learners_of(a) > 0
+    });
+    // Every process of the rig runs on A, none on the orchestrator's host.
+    let rig_procs: Vec<(u32, Vec<String>)> = processes_with_arg(&format!("temper_{a}_a1_"))
+        .into_iter()
+        .filter(|(_, args)| args.get(1).is_some_and(|x| x == "actor"))
+        .collect();
+    let kinds: std::collections::BTreeSet<&str> = rig_procs
+        .iter()
+        .filter_map(|(_, args)| args.get(2).map(String::as_str))
+        .collect();
+    for kind in [
+        "presenter",
+        "gripper-driver",
+        "arm-driver",
+        "camera",
+        "learner",
+    ] {
+        assert!(kinds.contains(kind), "no {kind} on A: {kinds:?}");
+    }
+    assert!(rig_procs.iter().all(|(pid, _)| lab.runs_on(*pid, "A")));
+
+    lab.partition("A");
+    until(
+        Duration::from_secs(30),
+        "A's agent stopping what it ran",
+        || std::fs::read_to_string(&a_says).is_ok_and(|t| t.contains("its processes are stopped")),
+    );
+    cyton.assert_left_safe();
+    until(Duration::from_secs(30), "the orchestrator losing A", || {
+        journal_text().contains("\"host-lost\"")
+    });
+    lab.heal("A");
+    let status = lab.proc(o).wait_for(LIMIT);
+    let logs = format!(
+        "{}\nagent:\n{}",
+        std::fs::read_to_string(&log).unwrap(),
+        std::fs::read_to_string(&a_log).unwrap_or_default()
+    );
+    assert!(status.success(), "{logs}");
+    assert!(
+        s0_outputs(&out) == reference,
+        "the rig on A gives other results than on one host"
+    );
+    let events = journal(&out);
+    assert_fenced(&events, "A");
+    assert!(
+        events
+            .iter()
+            .filter(|e| e["event"] == "lease-granted")
+            .all(|e| e["host"] == "A"),
+        "a lease of the rig not on A"
+    );
+    let back = events
+        .iter()
+        .position(|e| e["event"] == "host-joined" && e["host"] == "A" && e["rejoined"] == true)
+        .expect("A rejoined");
+    let next_lease = events[back..]
+        .iter()
+        .position(|e| e["event"] == "lease-granted")
+        .map(|i| back + i)
+        .expect("a lease after A rejoined");
+    assert!(
+        events[back..next_lease]
+            .iter()
+            .any(|e| e["event"] == "self-test" && e["passed"] == true),
+        "the rig was leased before its self-test"
+    );
+    drop(lab);
+    cyton.robot.stop();
+}
+
+/// An S0 experiment's outputs.
+fn s0_outputs(dir: &Path) -> (Vec<u8>, Vec<u8>) {
+    let read = |f: &str| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
+    (read("summary.csv"), read("trials.csv"))
 }

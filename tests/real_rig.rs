@@ -7,6 +7,7 @@ mod common;
 
 use std::time::Duration;
 
+use common::cyton::Cyton;
 use common::*;
 use temper_orchestrator::deployment::presenter::{
     Presenter, PresenterSpec, RECORD_FILE, confirmation_file,
@@ -149,91 +150,25 @@ fn a_fixed_rig_is_ready_at_once_and_an_operator_rig_waits_for_the_operator() {
     std::fs::remove_dir_all(&out).unwrap();
 }
 
-/// Waits for a link file the simulator writes once its bus serves; returns the pty path.
-fn pty(link: &std::path::Path) -> String {
-    let start = std::time::Instant::now();
-    loop {
-        if let Ok(text) = std::fs::read_to_string(link)
-            && text.ends_with('\n')
-        {
-            return text.trim().to_string();
-        }
-        assert!(start.elapsed() < WAIT, "no pty link at {}", link.display());
-        std::thread::sleep(Duration::from_millis(10));
-    }
-}
-
 /// `temper run` on a real S0 rig, whose robot is the simulator's emulated Cyton bus (the arm
 /// driver's and the gripper driver's own ports onto it) and whose depth camera replays a
 /// recorded frame of the pin: the orchestrator starts no simulator, the drivers run their
 /// Dynamixel backends, the presenter answers each reset, and the run reaches its decision.
 /// The replayed pin never leaves the table, so every trial fails and M4 (Γ = 100) decides
-/// "not graspable" at trial 4 (science §3.8 golden values).
+/// "not graspable" at trial 4 (science §3.8 golden values). When the run ends, the drivers
+/// leave the rig safe.
 #[test]
 fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
     let dir = scratch("real-rig-s0");
-    let (arm_link, gripper_link) = (dir.join("arm.pty"), dir.join("gripper.pty"));
-    let sim = serde_json::json!({ "servo_bus": {
-        "cyton_gripper": true,
-        "cyton_pty_link": gripper_link,
-        "cyton_arm": { "pty_link": arm_link },
-    }})
-    .to_string();
-    let robot = HandRig::start(
-        "realcyton",
-        &[
-            ("simulator", &sim),
-            ("camera", r#"{"depth":{"width":320,"height":240}}"#),
-        ],
-    );
-    let recordings = dir.join("recordings");
-    std::fs::create_dir_all(&recordings).unwrap();
-    let mut cmd = temper();
-    cmd.args([
-        "capture",
-        "--domain",
-        &robot.domain,
-        "--present",
-        "pin",
-        "--pcd",
-    ])
-    .arg(recordings.join("pin.pcd"));
-    let (status, out, err) = run(cmd, Duration::from_secs(60));
-    assert!(status.success(), "{out}\n{err}");
-    let (arm, gripper) = (pty(&arm_link), pty(&gripper_link));
-
+    let cyton = Cyton::start(&dir, "realcyton", &dir.join("recordings"));
     let exp = dir.join("lab.toml");
     std::fs::write(
         &exp,
         format!(
-            r#"
-name = "lab-s0"
-kind = "graspability"
-seed = 3
-[graspability]
-objects = ["pin"]
-seeds = 1
-resolution = [320, 240]
-[[graspability.methods]]
-method = "M4"
-gamma = [100.0]
-[[rigs]]
-id = "cyton0"
-kind = "real"
-object = "pin"
-present = "fixed"
-[rigs.arm.bus]
-port = "{arm}"
-baud = 1000000
-[rigs.gripper.bus]
-port = "{gripper}"
-baud = 1000000
-[rigs.camera.pcd]
-dir = {recordings:?}
-fps = 0.0
-width = 320
-height = 240
-"#
+            "name = \"lab-s0\"\nkind = \"graspability\"\nseed = 3\n[graspability]\n\
+             objects = [\"pin\"]\nseeds = 1\nresolution = [320, 240]\n\
+             [[graspability.methods]]\nmethod = \"M4\"\ngamma = [100.0]\n{}",
+            cyton.rig_table(&cyton.recordings, "")
         ),
     )
     .unwrap();
@@ -268,6 +203,8 @@ height = 240
         row.starts_with("pin,M4 Γ=100,1,1,4,4,4,4,0,1,0,"),
         "{summary}"
     );
-    robot.stop();
+    // The drivers stopped with the run and left the rig safe: gripper open, torque off.
+    cyton.assert_left_safe();
+    cyton.robot.stop();
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -22,13 +22,15 @@ pub enum ActorKind {
     GraspPlanning,
     /// One learning run.
     Learner,
+    /// A real rig's scene presenter: the operator or a fixture, in place of a simulator.
+    Presenter,
     /// The orchestrator's own control-plane endpoint.
     Orchestrator,
 }
 
 impl ActorKind {
     /// The kinds a process can be started as (`temper actor <name>`).
-    pub const STARTABLE: [ActorKind; 7] = [
+    pub const STARTABLE: [ActorKind; 8] = [
         Self::Simulator,
         Self::GripperDriver,
         Self::ArmDriver,
@@ -36,6 +38,7 @@ impl ActorKind {
         Self::Perception,
         Self::GraspPlanning,
         Self::Learner,
+        Self::Presenter,
     ];
 
     /// The startable kind with this command-line name.
@@ -53,6 +56,7 @@ impl ActorKind {
             Self::Perception => "perception",
             Self::GraspPlanning => "grasp-planning",
             Self::Learner => "learner",
+            Self::Presenter => "presenter",
             Self::Orchestrator => "orchestrator",
         }
     }

@@ -1,6 +1,7 @@
 //! Helpers of the end-to-end tests: start real `temper` processes and always clean up.
 #![allow(dead_code)]
 
+pub mod cyton;
 pub mod hosts;
 
 use std::os::unix::process::CommandExt;

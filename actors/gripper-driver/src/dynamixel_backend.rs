@@ -3,8 +3,10 @@
 //!
 //! Hard limits (the fingers' `[closed, open]`, the Cyton gripper's science §5.3 limits) are set on
 //! the client, which refuses a goal outside them before any byte goes on the bus. Torque is
-//! switched off on any bus fault and when the backend is dropped (shutdown); the next goal
-//! switches it on again.
+//! switched off on any bus fault; the next goal switches it on again. When the backend is
+//! dropped (the driver's shutdown, SIGTERM included) it leaves the rig safe: a gripper whose
+//! torque is on is opened first (within the bus's settle timeout), then the torque goes off.
+//! So a gripper never keeps squeezing once no driver supervises it.
 
 use std::time::Duration;
 
@@ -15,23 +17,38 @@ use crate::{
     BackendFault, FingerCalibration, FingerReadings, GripperBackend, ServoBackend, ServoReading,
 };
 
-/// The bus, the servos on it, and whether their torque is on.
+/// The bus, the servos on it, their open goals, and whether their torque is on.
 struct Servos {
     client: BusClient,
     ids: Vec<u8>,
+    open: Vec<u16>,
     torque_on: bool,
 }
 
 impl Servos {
-    fn new(mut client: BusClient, ids: &[u8], limits: &[[u16; 2]]) -> Self {
+    fn new(mut client: BusClient, ids: &[u8], limits: &[[u16; 2]], open: &[u16]) -> Self {
         for (id, [lo, hi]) in ids.iter().zip(limits) {
             client.set_limits(*id, *lo, *hi);
         }
         Self {
             client,
             ids: ids.to_vec(),
+            open: open.to_vec(),
             torque_on: false,
         }
+    }
+
+    /// Opens a gripper under torque (best effort, bounded by the settle timeout), then
+    /// switches the torque off.
+    fn leave_safe(&mut self) {
+        if self.torque_on {
+            let (ids, open) = (self.ids.clone(), self.open.clone());
+            match self.client.move_and_settle(&ids, &open, Duration::ZERO) {
+                Ok(_) => tracing::info!("gripper opened"),
+                Err(e) => tracing::warn!("opening the gripper at shutdown failed: {e}"),
+            }
+        }
+        self.torque_off();
     }
 
     /// Passes `r` on; a bus fault first switches the torque off (best effort: the bus may be
@@ -94,7 +111,7 @@ impl Servos {
 
 impl Drop for Servos {
     fn drop(&mut self) {
-        self.torque_off();
+        self.leave_safe();
     }
 }
 
@@ -108,7 +125,7 @@ impl DynamixelFingers {
     pub fn new(client: BusClient, ids: [u8; 2], fingers: &[FingerCalibration; 2]) -> Self {
         let limits = fingers.map(|c| [c.closed, c.open]);
         Self {
-            servos: Servos::new(client, &ids, &limits),
+            servos: Servos::new(client, &ids, &limits, &fingers.map(|c| c.open)),
         }
     }
 
@@ -161,8 +178,9 @@ impl DynamixelCyton {
     /// The gripper servo on `client`.
     pub fn new(client: BusClient) -> Self {
         let limits = [GRIPPER_LIMITS.map(cyton::gripper_counts)];
+        let open = [cyton::gripper_counts(cyton::GRIPPER_OPEN_RAD)];
         Self {
-            servos: Servos::new(client, &[cyton::GRIPPER_SERVO_ID], &limits),
+            servos: Servos::new(client, &[cyton::GRIPPER_SERVO_ID], &limits, &open),
         }
     }
 

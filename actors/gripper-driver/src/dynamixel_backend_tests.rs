@@ -76,6 +76,15 @@ fn s1_steps_drive_the_emulated_fingers() {
         eventually(|| torque(&bus, 1) == Some(false) && torque(&bus, 2) == Some(false)),
         "torque off on shutdown"
     );
+    // Left safe: the fingers were opened before the torque went off.
+    assert_eq!((position(&bus, 1), position(&bus, 2)), (2000, 1850));
+}
+
+/// Where servo `id` of the emulator stands.
+fn position(bus: &EmulatedBus<IdealServos>, id: u8) -> u16 {
+    use temper_servo_bus::ServoModel;
+    bus.device()
+        .map_or(0, |mut d| d.model_mut().present(id).position)
 }
 
 #[test]

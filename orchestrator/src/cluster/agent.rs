@@ -31,6 +31,8 @@ use crate::deployment::clean_stale_domains;
 use crate::deployment::control_plane::{ControlPlane, Inbound};
 use crate::deployment::processes::{Placement, Processes, Purpose};
 
+use super::stand_in::StandIns;
+
 /// How an agent is started (`temper agent …`).
 #[derive(Debug, Clone)]
 pub struct AgentOptions {
@@ -54,6 +56,9 @@ pub struct AgentOptions {
     pub protocol_version: u32,
     /// This start of the agent ([`AgentOptions::new_instance`]).
     pub instance: u64,
+    /// Benchmarks only: play every process with a stand-in that sends a synthetic record
+    /// this often, and start none (see [`super::stand_in`]).
+    pub stand_in: Option<Duration>,
 }
 
 impl AgentOptions {
@@ -66,6 +71,35 @@ impl AgentOptions {
             .unwrap_or(0);
         nanos ^ (u64::from(std::process::id()) << 40)
     }
+}
+
+/// The real rigs wired to a host, as `temper agent --rigs FILE` lists them: `[[rigs]]`
+/// tables, each with its rig's `id`. An id that is not one, a field it does not know, or the
+/// same rig twice is an error naming it.
+pub fn read_rigs_file(path: &Path) -> anyhow::Result<Vec<String>> {
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Rig {
+        id: String,
+    }
+    #[derive(serde::Deserialize)]
+    #[serde(deny_unknown_fields)]
+    struct Rigs {
+        #[serde(default)]
+        rigs: Vec<Rig>,
+    }
+    let at = |e: &dyn std::fmt::Display| anyhow::anyhow!("--rigs {}: {e}", path.display());
+    let text = std::fs::read_to_string(path).map_err(|e| at(&e))?;
+    let file: Rigs = toml::from_str(&text).map_err(|e| at(&e))?;
+    let mut ids: Vec<String> = Vec::new();
+    for Rig { id } in file.rigs {
+        crate::experiment::validate::check_rig_id(&id).map_err(|why| at(&why))?;
+        if ids.contains(&id) {
+            return Err(at(&format!("rig {id:?} appears twice")));
+        }
+        ids.push(id);
+    }
+    Ok(ids)
 }
 
 /// Why an agent stopped for good.
@@ -184,6 +218,13 @@ async fn adopt(
         opts.name, opts.lab
     );
     let mut host = Host::start(opts, adoption)?;
+    if let Some(period) = opts.stand_in {
+        host.stand_ins = Some(StandIns::new(
+            period,
+            host.stand_in_tx.clone(),
+            &opts.work_dir,
+        ));
+    }
     let _token = z
         .liveliness()
         .declare_token(keys.host_alive(&opts.name))
@@ -314,6 +355,10 @@ struct Host {
     /// The orchestrator's process ids, by the agent's.
     by_local: BTreeMap<usize, u64>,
     started: BTreeMap<u64, Started>,
+    /// A bench's stand-ins, which play the processes instead (see [`super::stand_in`]).
+    stand_ins: Option<StandIns>,
+    stand_in_tx: mpsc::UnboundedSender<HostEvent>,
+    stand_in_events: mpsc::UnboundedReceiver<HostEvent>,
 }
 
 impl Host {
@@ -325,7 +370,11 @@ impl Host {
         let (exit_tx, exits) = mpsc::unbounded_channel();
         let (in_tx, inbound) = mpsc::unbounded_channel();
         let control = ControlPlane::start(domain.prefix(), in_tx)?;
+        let (stand_in_tx, stand_in_events) = mpsc::unbounded_channel();
         Ok(Self {
+            stand_ins: None,
+            stand_in_tx,
+            stand_in_events,
             procs: Processes::new(domain.prefix(), exit_tx),
             domain,
             run_dir,
@@ -357,8 +406,15 @@ impl Host {
                     .map_err(|e| anyhow::anyhow!("cannot publish an event: {e}"))
             }
         };
+        let mut beat = tokio::time::interval(Duration::from_secs(1));
         loop {
             tokio::select! {
+                Some(ev) = self.stand_in_events.recv() => publish(ev).await?,
+                _ = beat.tick(), if self.stand_ins.is_some() => {
+                    for ev in self.stand_ins.as_ref().map(StandIns::heartbeats).unwrap_or_default() {
+                        publish(ev).await?;
+                    }
+                }
                 q = requests.recv_async() => {
                     let Ok(query) = q else { anyhow::bail!("the request queryable closed") };
                     let answer = match query.payload().map(|p| p.to_bytes()) {
@@ -412,7 +468,9 @@ impl Host {
                 answer
             }
             Request::Signal { id, signal } => {
-                if let Some(s) = self.started.get(&id) {
+                if let Some(stand_ins) = self.stand_ins.as_mut().filter(|p| p.plays(id)) {
+                    stand_ins.signal(id, signal);
+                } else if let Some(s) = self.started.get(&id) {
                     self.procs.signal(s.local, signal);
                 }
                 Answer::Signalled
@@ -421,8 +479,8 @@ impl Host {
     }
 
     /// Writes the process's files into the run folder, maps its config's paths there, and
-    /// starts it; returns its pid.
-    fn start_process(&mut self, s: wire::StartProcess) -> anyhow::Result<u32> {
+    /// starts it (or its stand-in); returns its pid.
+    fn start_process(&mut self, mut s: wire::StartProcess) -> anyhow::Result<u32> {
         // A learner starts from the checkpoint the orchestrator holds, or from its seed: never
         // from one an earlier lease left here.
         if let Some(rel) = &s.checkpoint {
@@ -443,6 +501,12 @@ impl Host {
         }
         let mut config: Value = serde_json::from_str(&s.config_json)?;
         map_paths(&mut config, &s.out_dir, &self.run_dir);
+        if let Some(stand_ins) = &mut self.stand_ins {
+            s.config_json = config.to_string();
+            let checkpoint = s.checkpoint.as_deref().map(|c| self.run_dir.join(c));
+            stand_ins.start(&s, checkpoint)?;
+            return Ok(std::process::id());
+        }
         let placement = Placement {
             spin_us: s.spin_us,
             cpus: s.cpus.clone(),
@@ -534,6 +598,9 @@ impl Host {
     /// own actors get SIGTERM first, so the drivers leave a real rig safe (gripper open,
     /// torque off), then SIGKILL after the grace.
     async fn stop(&mut self, grace: Duration) {
+        if let Some(stand_ins) = &mut self.stand_ins {
+            stand_ins.stop_all();
+        }
         let learners: Vec<usize> = self
             .procs
             .running()
@@ -589,6 +656,32 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_rigs_file_lists_ids_and_a_bad_one_is_named() {
+        let dir = std::env::temp_dir().join(format!("temper-rigs-file-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let file = dir.join("rigs.toml");
+        let read = |text: &str| {
+            std::fs::write(&file, text).unwrap();
+            read_rigs_file(&file).map_err(|e| e.to_string())
+        };
+        assert_eq!(
+            read("[[rigs]]\nid = \"cyton0\"\n[[rigs]]\nid = \"hand1\"\n").unwrap(),
+            ["cyton0", "hand1"]
+        );
+        let e = read("[[rigs]]\nid = \"cyton 0\"\n").unwrap_err();
+        assert!(e.contains("rig id \"cyton 0\" must be 1-32"), "{e}");
+        let e = read("[[rigs]]\nid = \"a\"\n[[rigs]]\nid = \"a\"\n").unwrap_err();
+        assert!(e.contains("rig \"a\" appears twice"), "{e}");
+        let e = read("[[rigs]]\nid = \"a\"\nport = \"/dev/ttyUSB0\"\n").unwrap_err();
+        assert!(e.contains("unknown field `port`"), "{e}");
+        std::fs::remove_dir_all(&dir).unwrap();
+        let e = read_rigs_file(&dir.join("none.toml"))
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("--rigs ") && e.contains("none.toml"), "{e}");
+    }
+
+    #[test]
     fn paths_under_the_orchestrators_output_are_mapped_onto_the_run_folder() {
         let mut c = serde_json::json!({
             "fixtures": "/res/exp-1/fixtures",
@@ -619,6 +712,7 @@ mod tests {
             credentials: None,
             protocol_version: temper_protocol::PROTOCOL_VERSION,
             instance: 9,
+            stand_in: None,
         };
         let info = host_info(&opts);
         assert_eq!(info.name, "A");

@@ -11,10 +11,12 @@
 //!   journal and the only scheduler.
 //!
 //! The parts: [`agent`] (the agent process), [`hosts`] (the orchestrator's side: registration,
-//! presence, events, requests), [`placement`] (which host runs which rig).
+//! presence, events, requests), [`placement`] (which host runs which rig), [`stand_in`] (the
+//! benchmarks' stand-in rigs).
 
 pub mod agent;
 pub mod hosts;
 pub mod placement;
+pub mod stand_in;
 
 pub use hosts::{Cluster, ClusterEvent, Requests, Sinks};

@@ -4,12 +4,14 @@
 //! A rig with `host = "…"` goes to that host. A rig with `labels` goes to a host that has all
 //! of them and a CPU to spare (a host offers one rig per CPU it reported), the one with the
 //! most to spare, then the first by name. A rig with neither stays on the orchestrator's host.
+//! A real rig goes to its `host` only if that host's agent lists it among its real rigs (its
+//! devices are wired to that PC).
 
 use std::collections::BTreeMap;
 
 use temper_cluster::wire::HostInfo;
 
-use crate::experiment::RigSpec;
+use crate::experiment::{RigKind, RigSpec};
 
 /// Rig id → host name, for the rigs that run on another host.
 pub type Placement = BTreeMap<String, String>;
@@ -27,11 +29,24 @@ pub fn place(rigs: &[RigSpec], hosts: &BTreeMap<String, HostInfo>) -> Result<Pla
     let mut missing = Vec::new();
     for rig in rigs {
         if let (Some(host), _) = rig.placement() {
-            if hosts.contains_key(host) {
-                *taken.entry(host).or_default() += 1;
-                placed.insert(rig.id().to_string(), host.to_string());
-            } else {
-                missing.push(format!("rig {} waits for host {host}", rig.id()));
+            match hosts.get(host) {
+                // A real rig's devices are wired to one PC: its agent must say it has them.
+                Some(h)
+                    if rig.kind() == RigKind::Real
+                        && !h.real_rigs.iter().any(|r| r == rig.id()) =>
+                {
+                    missing.push(format!(
+                        "rig {} is a real rig, and host {host} does not list it among its real \
+                         rigs (`temper agent --rigs`: [{}])",
+                        rig.id(),
+                        h.real_rigs.join(", ")
+                    ))
+                }
+                Some(_) => {
+                    *taken.entry(host).or_default() += 1;
+                    placed.insert(rig.id().to_string(), host.to_string());
+                }
+                None => missing.push(format!("rig {} waits for host {host}", rig.id())),
             }
         }
     }
@@ -161,5 +176,29 @@ mod tests {
         );
         let full = BTreeMap::from([host("A", &["gpu"], 0)]);
         assert!(place(&rigs[..1], &full).is_err());
+    }
+
+    #[test]
+    fn a_real_rig_goes_only_to_the_host_that_lists_it() {
+        let rigs = rigs(
+            r#"
+            [[rigs]]
+            kind = "real"
+            id = "cyton0"
+            host = "A"
+            [rigs.gripper.bus]
+            port = "/dev/ttyUSB0"
+            [rigs.camera.udp]
+            bind = "0.0.0.0:47000"
+            "#,
+        );
+        let mut hosts = BTreeMap::from([host("A", &[], 2)]);
+        let err = place(&rigs, &hosts).unwrap_err().to_string();
+        assert!(
+            err.contains("rig cyton0 is a real rig, and host A does not list it"),
+            "{err}"
+        );
+        hosts.get_mut("A").unwrap().real_rigs = vec!["cyton0".into()];
+        assert_eq!(place(&rigs, &hosts).unwrap()["cyton0"], "A");
     }
 }

@@ -27,8 +27,7 @@ use crate::experiment::Experiment;
 
 pub use run::{Ended, run};
 pub(crate) use stage::{
-    Io, RunState, Seen, Stage, journal_record, learner_config, presenter, rig_actors,
-    self_test_reply_s,
+    Io, RunState, Seen, Stage, journal_record, learner_config, rig_actors, self_test_reply_s,
 };
 
 /// How an experiment run ended.

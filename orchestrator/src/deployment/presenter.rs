@@ -1,6 +1,7 @@
 //! Who presents a real rig's scene. On a sim rig the simulator serves the scene resets (S1's
-//! coin before each episode, S0's object before each trial); a real rig has no simulator, so a
-//! thread of the orchestrator serves them in its place, as `present` says:
+//! coin before each episode, S0's object before each trial); a real rig has no simulator, so its
+//! presenter, a process of the rig's own (`temper actor presenter`, started first, on the rig's
+//! host), serves them in its place, as `present` says:
 //!
 //! - `operator`: it prints which rig needs what and how to confirm, waits until the operator
 //!   creates `<out>/present/<rig>` (`touch` it), removes it and answers; the learner's reply
@@ -9,12 +10,15 @@
 //! - `fixed`: it answers at once (the object is put back by a fixture, or never moves).
 //!
 //! Every reset is recorded, one JSON line each, in `<out>/present.jsonl` (rig, what, how, how
-//! long it waited), so a run on a real rig shows every hand the operator lent it.
+//! long it waited), so a run on a real rig shows every hand the operator lent it. On an agent
+//! host `<out>` is the agent's run folder there: the operator confirms at the rig's own PC.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
+
+use serde::{Deserialize, Serialize};
 
 use temper_protocol::control::ActorKind;
 use temper_protocol::s0_scene::ObjectResetTopic;
@@ -48,7 +52,8 @@ pub fn request_text(rig: &str, scene: &str, confirm: &Path) -> String {
     )
 }
 
-/// One rig instance's presenter thread.
+/// One rig instance's presenter on a thread of the calling process (a test's; a deployment
+/// runs it as its own process, [`run`]).
 pub struct Presenter {
     shutdown: Shutdown,
     handle: Option<JoinHandle<Result<(), RuntimeError>>>,
@@ -72,6 +77,58 @@ pub struct PresenterSpec {
     pub out: PathBuf,
 }
 
+/// The configuration of `temper actor presenter` (its domain and rig instance come as any
+/// actor's do): the rig, who presents, its object, and the folder of its confirmations and
+/// record (on an agent host, its run folder there, where the rig's operator is).
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PresenterConfig {
+    /// The rig's id.
+    pub rig: String,
+    /// Who presents.
+    #[serde(default)]
+    pub present: Present,
+    /// The rig's own object.
+    #[serde(default)]
+    pub object: Option<String>,
+    /// The output folder.
+    pub out: PathBuf,
+}
+
+impl PresenterConfig {
+    /// The configuration that serves `spec` (less its domain and instance).
+    pub fn of(spec: &PresenterSpec) -> Self {
+        Self {
+            rig: spec.rig.clone(),
+            present: spec.present,
+            object: spec.object.clone(),
+            out: spec.out.clone(),
+        }
+    }
+}
+
+/// Runs `temper actor presenter`: serves the rig instance's scene services until SIGINT or
+/// SIGTERM. As a process of its own, the presenter runs where its rig does (on an agent host,
+/// beside the drivers) and is supervised as the rig's other actors are.
+pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
+    let c: PresenterConfig = args.parse_config()?;
+    if c.rig.is_empty() || c.out.as_os_str().is_empty() {
+        anyhow::bail!("the presenter's configuration needs `rig` and `out`");
+    }
+    let spec = PresenterSpec {
+        domain: args.domain.clone(),
+        rig: c.rig,
+        instance: args.rig.clone(),
+        present: c.present,
+        object: c.object,
+        out: c.out,
+    };
+    std::fs::create_dir_all(spec.out.join("present"))?;
+    let actor = Actor::start(ActorKind::Presenter, args)?;
+    serve(&actor, &spec, |_| {})?;
+    Ok(())
+}
+
 impl Presenter {
     /// Creates the instance's scene services and starts serving them; returns once they exist,
     /// so the rig's self-test finds them.
@@ -84,47 +141,15 @@ impl Presenter {
             .name(format!("present-{}", spec.instance))
             .spawn(move || {
                 let args = ActorArgs::new(&spec.domain, &spec.instance);
-                let setup = (|| {
-                    let actor = Actor::with_shutdown(ActorKind::Orchestrator, &args, flag.clone())?;
-                    let scene = Receiver::<SceneResetTopic>::open(&actor, Role::Serve)?;
-                    let object = Receiver::<ObjectResetTopic>::open(&actor, Role::Serve)?;
-                    let ready = Sender::<SceneReadyTopic>::open(&actor, Role::Serve)?;
-                    Ok::<_, RuntimeError>((actor, scene, object, ready))
-                })();
-                let (actor, scene, object, ready) = match setup {
-                    Ok(v) => {
-                        let _ = ready_tx.send(Ok(()));
-                        v
-                    }
+                let actor = match Actor::with_shutdown(ActorKind::Presenter, &args, flag) {
+                    Ok(a) => a,
                     Err(e) => {
                         let _ = ready_tx.send(Err(e.to_string()));
                         return Err(e);
                     }
                 };
-                let started = Instant::now();
-                actor.serve(&[&scene, &object], || {
-                    while let Some(req) = scene.try_recv()? {
-                        let Some(()) = present(&spec, &flag, "coin") else {
-                            return Ok(Flow::Stop);
-                        };
-                        ready.send(SceneReady {
-                            header: req.header.reply(),
-                            sim_time_ns: elapsed_ns(started),
-                        })?;
-                    }
-                    while let Some(req) = object.try_recv()? {
-                        let asked =
-                            ObjectKind::from_wire(req.object).map_or("object", |o| o.name());
-                        let name = spec.object.as_deref().unwrap_or(asked);
-                        let Some(()) = present(&spec, &flag, name) else {
-                            return Ok(Flow::Stop);
-                        };
-                        ready.send(SceneReady {
-                            header: req.header.reply(),
-                            sim_time_ns: elapsed_ns(started),
-                        })?;
-                    }
-                    Ok::<_, RuntimeError>(Flow::Continue)
+                serve(&actor, &spec, |r| {
+                    let _ = ready_tx.send(r);
                 })
             })?;
         match ready_rx.recv() {
@@ -136,6 +161,55 @@ impl Presenter {
             Err(_) => anyhow::bail!("the presenter thread died while starting"),
         }
     }
+}
+
+/// Opens the scene services of `spec`'s instance, tells `ready` whether they exist, and
+/// serves them until `actor` is asked to stop.
+fn serve(
+    actor: &Actor,
+    spec: &PresenterSpec,
+    ready: impl FnOnce(Result<(), String>),
+) -> Result<(), RuntimeError> {
+    let opened = (|| {
+        let scene = Receiver::<SceneResetTopic>::open(actor, Role::Serve)?;
+        let object = Receiver::<ObjectResetTopic>::open(actor, Role::Serve)?;
+        let replies = Sender::<SceneReadyTopic>::open(actor, Role::Serve)?;
+        Ok::<_, RuntimeError>((scene, object, replies))
+    })();
+    let (scene, object, replies) = match opened {
+        Ok(v) => {
+            ready(Ok(()));
+            v
+        }
+        Err(e) => {
+            ready(Err(e.to_string()));
+            return Err(e);
+        }
+    };
+    let started = Instant::now();
+    actor.serve(&[&scene, &object], || {
+        while let Some(req) = scene.try_recv()? {
+            let Some(()) = present(spec, actor, "coin") else {
+                return Ok(Flow::Stop);
+            };
+            replies.send(SceneReady {
+                header: req.header.reply(),
+                sim_time_ns: elapsed_ns(started),
+            })?;
+        }
+        while let Some(req) = object.try_recv()? {
+            let asked = ObjectKind::from_wire(req.object).map_or("object", |o| o.name());
+            let name = spec.object.as_deref().unwrap_or(asked);
+            let Some(()) = present(spec, actor, name) else {
+                return Ok(Flow::Stop);
+            };
+            replies.send(SceneReady {
+                header: req.header.reply(),
+                sim_time_ns: elapsed_ns(started),
+            })?;
+        }
+        Ok::<_, RuntimeError>(Flow::Continue)
+    })
 }
 
 impl Drop for Presenter {
@@ -155,8 +229,9 @@ fn elapsed_ns(since: Instant) -> u64 {
     u64::try_from(since.elapsed().as_nanos()).unwrap_or(u64::MAX)
 }
 
-/// Presents `scene` on the rig as `spec.present` says; None when stopped while waiting.
-fn present(spec: &PresenterSpec, stop: &Shutdown, scene: &str) -> Option<()> {
+/// Presents `scene` on the rig as `spec.present` says; None when stopped while waiting. The
+/// actor keeps sending its heartbeats while the operator is away.
+fn present(spec: &PresenterSpec, actor: &Actor, scene: &str) -> Option<()> {
     let asked = Instant::now();
     if spec.present == Present::Operator {
         let confirm = confirmation_file(&spec.out, &spec.rig);
@@ -164,9 +239,10 @@ fn present(spec: &PresenterSpec, stop: &Shutdown, scene: &str) -> Option<()> {
         let _ = std::fs::remove_file(&confirm);
         eprintln!("{}", request_text(&spec.rig, scene, &confirm));
         while !confirm.exists() {
-            if stop.requested() {
+            if actor.shutdown_requested() {
                 return None;
             }
+            actor.heartbeat();
             std::thread::sleep(Duration::from_millis(50));
         }
         let _ = std::fs::remove_file(&confirm);

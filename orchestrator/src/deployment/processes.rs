@@ -56,6 +56,9 @@ struct Remote {
     requests: Requests,
     /// The output folder: files under it that a remote process reads travel with its start.
     out: PathBuf,
+    /// Those files as first read, checkpoints aside: a stage writes its fixtures once, and
+    /// every lease of a remote learner ships them.
+    read: BTreeMap<PathBuf, Vec<u8>>,
 }
 
 /// The affinity set of a rig's `cpus`: each must be one this machine lets temper run on.
@@ -141,6 +144,7 @@ impl Processes {
         self.remote = Some(Remote {
             requests,
             out: out.to_path_buf(),
+            read: BTreeMap::new(),
         });
     }
 
@@ -235,13 +239,13 @@ impl Processes {
         placement: &Placement,
         purpose: Purpose,
     ) -> anyhow::Result<&Proc> {
-        let remote = self.remote.as_ref().ok_or_else(|| {
+        let remote = self.remote.as_mut().ok_or_else(|| {
             anyhow::anyhow!(
                 "{kind} for {rig} is placed on host {host}, but this run has no cluster"
             )
         })?;
         let config: serde_json::Value = serde_json::from_str(config_json)?;
-        let (files, checkpoint) = files_to_ship(&config, &remote.out)?;
+        let (files, checkpoint) = files_to_ship(&config, &remote.out, &mut remote.read)?;
         let start = StartProcess {
             id: self.next_id as u64,
             kind,
@@ -441,8 +445,13 @@ type Shipped = (Vec<(String, Vec<u8>)>, Option<String>);
 
 /// The files under `out` that `config` names (a file, or each file of a folder), relative to
 /// `out` with their bytes; and the learner's checkpoint file (`lease.checkpoint`), relative,
-/// which is shipped when it exists and comes back with every report.
-fn files_to_ship(config: &serde_json::Value, out: &Path) -> anyhow::Result<Shipped> {
+/// which is shipped when it exists and comes back with every report. Files other than the
+/// checkpoint are read once, into `read`.
+fn files_to_ship(
+    config: &serde_json::Value,
+    out: &Path,
+    read: &mut BTreeMap<PathBuf, Vec<u8>>,
+) -> anyhow::Result<Shipped> {
     fn strings<'v>(v: &'v serde_json::Value, into: &mut Vec<&'v str>) {
         match v {
             serde_json::Value::String(s) => into.push(s),
@@ -455,14 +464,33 @@ fn files_to_ship(config: &serde_json::Value, out: &Path) -> anyhow::Result<Shipp
     strings(config, &mut paths);
     let relative =
         |p: &Path| -> Option<String> { Some(p.strip_prefix(out).ok()?.to_str()?.to_string()) };
+    let checkpoint = config
+        .get("lease")
+        .and_then(|l| l.get("checkpoint"))
+        .and_then(serde_json::Value::as_str)
+        .and_then(|c| relative(Path::new(c)));
     let mut files = Vec::new();
-    for path in paths.iter().map(Path::new).filter(|p| p.starts_with(out)) {
+    // The output folder itself (a presenter's) is where the process writes, not a file it reads.
+    for path in paths
+        .iter()
+        .map(Path::new)
+        .filter(|p| p.starts_with(out) && *p != out)
+    {
         let mut add = |p: &Path| -> anyhow::Result<()> {
             if let Some(rel) = relative(p)
-                && p.is_file()
                 && !files.iter().any(|(r, _)| *r == rel)
             {
-                files.push((rel, std::fs::read(p)?));
+                if checkpoint.as_ref() == Some(&rel) {
+                    if p.is_file() {
+                        files.push((rel, std::fs::read(p)?));
+                    }
+                } else if let Some(bytes) = read.get(p) {
+                    files.push((rel, bytes.clone()));
+                } else if p.is_file() {
+                    let bytes = std::fs::read(p)?;
+                    read.insert(p.to_path_buf(), bytes.clone());
+                    files.push((rel, bytes));
+                }
             }
             Ok(())
         };
@@ -474,11 +502,6 @@ fn files_to_ship(config: &serde_json::Value, out: &Path) -> anyhow::Result<Shipp
             add(path)?;
         }
     }
-    let checkpoint = config
-        .get("lease")
-        .and_then(|l| l.get("checkpoint"))
-        .and_then(serde_json::Value::as_str)
-        .and_then(|c| relative(Path::new(c)));
     Ok((files, checkpoint))
 }
 
@@ -512,6 +535,40 @@ pub fn describe_status(status: &ExitStatus) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_remote_start_ships_fixtures_read_once_its_checkpoint_fresh_and_never_the_output_folder() {
+        let out = std::env::temp_dir().join(format!("temper-ship-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        std::fs::create_dir_all(out.join("fixtures")).unwrap();
+        std::fs::create_dir_all(out.join("checkpoints")).unwrap();
+        std::fs::write(out.join("fixtures/cube.json"), "v1").unwrap();
+        std::fs::write(out.join("checkpoints/r.ckpt"), "c1").unwrap();
+        std::fs::write(out.join("journal.jsonl"), "{}").unwrap();
+        let config = serde_json::json!({
+            "fixtures": out.join("fixtures"),
+            "lease": {"checkpoint": out.join("checkpoints/r.ckpt")},
+            "out": out,
+            "elsewhere": "/etc",
+        });
+        let mut read = BTreeMap::new();
+        let (files, checkpoint) = files_to_ship(&config, &out, &mut read).unwrap();
+        assert_eq!(checkpoint.as_deref(), Some("checkpoints/r.ckpt"));
+        let names: Vec<&str> = files.iter().map(|(r, _)| r.as_str()).collect();
+        assert_eq!(names, ["fixtures/cube.json", "checkpoints/r.ckpt"]);
+        // The next lease: the checkpoint as it stands now, the fixture as first read.
+        std::fs::write(out.join("fixtures/cube.json"), "v2").unwrap();
+        std::fs::write(out.join("checkpoints/r.ckpt"), "c2").unwrap();
+        let (files, _) = files_to_ship(&config, &out, &mut read).unwrap();
+        assert_eq!(
+            files,
+            [
+                ("fixtures/cube.json".to_string(), b"v1".to_vec()),
+                ("checkpoints/r.ckpt".to_string(), b"c2".to_vec())
+            ]
+        );
+        std::fs::remove_dir_all(&out).unwrap();
+    }
 
     #[test]
     fn a_rig_may_take_only_cpus_this_machine_offers() {

@@ -221,7 +221,6 @@ impl Live {
             let stage = Stage {
                 kind,
                 out,
-                domain: domain.prefix(),
                 runs: (0..self.runs.len())
                     .filter(|&i| self.runs[i].spec.kind() == kind && !self.runs[i].done)
                     .collect(),

@@ -93,8 +93,6 @@ pub(crate) struct Stage<'a> {
     pub kind: ExperimentKind,
     /// The output folder.
     pub out: &'a Path,
-    /// The deployment's iceoryx2 domain.
-    pub domain: &'a str,
     /// Indices into the runs, in plan order.
     pub runs: Vec<usize>,
     /// The rigs that run on other hosts, and their hosts.
@@ -117,21 +115,35 @@ pub(crate) struct Io<'a> {
     pub lost_hosts: &'a mut std::collections::BTreeMap<String, std::time::Instant>,
 }
 
-/// The rig actors of `kind` for `rig`.
+/// The rig actors of `kind` for `rig`. A real rig's presenter comes first, in place of a
+/// simulator: it serves the scene the others' self-test asks for.
 pub(crate) fn rig_actors(
     exp: &Experiment,
     kind: ExperimentKind,
     rig: &crate::experiment::RigSpec,
     out: &Path,
 ) -> anyhow::Result<Vec<(ActorKind, String)>> {
-    match kind {
-        ExperimentKind::Coin => rig_setup::rig_actor_configs(rig, &exp.timeouts),
+    let mut actors = match kind {
+        ExperimentKind::Coin => rig_setup::rig_actor_configs(rig, &exp.timeouts)?,
         ExperimentKind::Graspability => {
             let g = exp.graspability_settings();
             let fixtures = rig_setup::fixtures_dir(&g, out)?;
-            rig_setup::s0_rig_actor_configs(rig, &exp.timeouts, &g, &fixtures)
+            rig_setup::s0_rig_actor_configs(rig, &exp.timeouts, &g, &fixtures)?
         }
+    };
+    if let crate::experiment::RigSpec::Real(real) = rig {
+        let presenter = crate::deployment::presenter::PresenterConfig {
+            rig: real.id.clone(),
+            present: real.presenter(),
+            object: real.own_object(),
+            out: std::path::absolute(out)?,
+        };
+        actors.insert(
+            0,
+            (ActorKind::Presenter, serde_json::to_string(&presenter)?),
+        );
     }
+    Ok(actors)
 }
 
 /// The learner configuration of `spec`.
@@ -156,25 +168,4 @@ pub(crate) fn self_test_reply_s(exp: &Experiment) -> f64 {
         .reply_s
         .get()
         .max(rig_setup::operator_wait_s(exp))
-}
-
-/// The presenter of a real rig serving as `instance` (None for a sim rig: its simulator
-/// presents).
-pub(crate) fn presenter(
-    stage: &Stage<'_>,
-    rig: &crate::experiment::RigSpec,
-    instance: &str,
-) -> anyhow::Result<Option<crate::deployment::presenter::Presenter>> {
-    let crate::experiment::RigSpec::Real(rig) = rig else {
-        return Ok(None);
-    };
-    let spec = crate::deployment::presenter::PresenterSpec {
-        domain: stage.domain.to_string(),
-        rig: rig.id.clone(),
-        instance: instance.to_string(),
-        present: rig.presenter(),
-        object: rig.own_object(),
-        out: stage.out.to_path_buf(),
-    };
-    crate::deployment::presenter::Presenter::start(spec).map(Some)
 }

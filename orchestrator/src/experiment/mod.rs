@@ -21,7 +21,7 @@ pub mod real_rig;
 pub mod rig;
 pub mod supervision;
 pub mod timeouts;
-mod validate;
+pub mod validate;
 
 #[cfg(test)]
 mod seconds_tests;

@@ -47,6 +47,10 @@ pub struct RealRig {
     /// The CPUs its processes run on (as on a sim rig).
     #[serde(default)]
     pub cpus: Vec<usize>,
+    /// In a lab of several hosts (`[cluster]`): the host its devices are wired to, by its
+    /// agent's name; its ports and recordings are paths on that host. None: this host.
+    #[serde(default)]
+    pub host: Option<String>,
 }
 
 /// A real rig's gripper on its own Dynamixel bus.

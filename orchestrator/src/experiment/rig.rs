@@ -166,7 +166,7 @@ impl RigSpec {
     pub fn placement(&self) -> (Option<&str>, &[String]) {
         match self {
             Self::Sim(r) => (r.host.as_deref(), &r.labels),
-            Self::Real(_) => (None, &[]),
+            Self::Real(r) => (r.host.as_deref(), &[]),
         }
     }
 

@@ -58,6 +58,30 @@ impl Experiment {
         self.supervision.validate()
     }
 
+    /// A rig's `host` or `labels`: only with a [cluster] section, not both, and a host's name
+    /// that can be one.
+    fn validate_placement(&self, rig: &RigSpec) -> Result<(), Invalid> {
+        let id = rig.id();
+        let (host, labels) = rig.placement();
+        if (host.is_some() || !labels.is_empty()) && self.cluster.is_none() {
+            let what = match rig {
+                RigSpec::Sim(_) => "`host` and `labels` place a rig on another host: they need",
+                RigSpec::Real(_) => "`host` places a rig on another host: it needs",
+            };
+            return Err(Invalid::rig(id, format!("{what} a [cluster] section")));
+        }
+        if host.is_some() && !labels.is_empty() {
+            return Err(Invalid::rig(
+                id,
+                "give `host` (this host) or `labels` (any host that has them), not both",
+            ));
+        }
+        if let Some(Err(why)) = host.map(temper_cluster::settings::check_name) {
+            return Err(Invalid::rig(id, format!("`host`: {why}")));
+        }
+        Ok(())
+    }
+
     fn validate_rigs(&self) -> Result<(), Invalid> {
         if self.rigs.is_empty() {
             return Err(Invalid::File(
@@ -67,18 +91,14 @@ impl Experiment {
         let mut ids: Vec<&str> = Vec::new();
         for rig in &self.rigs {
             let id = rig.id();
-            if id.is_empty()
-                || id.len() > 32
-                || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
-            {
-                return Err(Invalid::File(format!(
-                    "rig id {id:?} must be 1-32 letters, digits or `-`"
-                )));
+            if let Err(why) = check_rig_id(id) {
+                return Err(Invalid::File(why));
             }
             if ids.contains(&id) {
                 return Err(Invalid::File(format!("rig id {id:?} appears twice")));
             }
             ids.push(id);
+            self.validate_placement(rig)?;
             match rig {
                 RigSpec::Real(real) => {
                     let objects = self.graspability_settings().objects;
@@ -93,26 +113,6 @@ impl Experiment {
                         ));
                     }
                     let remote = sim.host.is_some() || !sim.labels.is_empty();
-                    if remote && self.cluster.is_none() {
-                        return Err(Invalid::rig(
-                            id,
-                            "`host` and `labels` place a rig on another host: they need a \
-                             [cluster] section",
-                        ));
-                    }
-                    if sim.host.is_some() && !sim.labels.is_empty() {
-                        return Err(Invalid::rig(
-                            id,
-                            "give `host` (this host) or `labels` (any host that has them), not both",
-                        ));
-                    }
-                    if let Some(Err(why)) = sim
-                        .host
-                        .as_deref()
-                        .map(temper_cluster::settings::check_name)
-                    {
-                        return Err(Invalid::rig(id, format!("`host`: {why}")));
-                    }
                     if remote && sim.servo_bus == ServoBusKind::EmulatedDynamixel {
                         return Err(Invalid::rig(
                             id,
@@ -134,4 +134,13 @@ impl Experiment {
         }
         Ok(())
     }
+}
+
+/// A rig id is 1–32 letters, digits or `-` (it names files, services and keys).
+pub fn check_rig_id(id: &str) -> Result<(), String> {
+    if id.is_empty() || id.len() > 32 || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-')
+    {
+        return Err(format!("rig id {id:?} must be 1-32 letters, digits or `-`"));
+    }
+    Ok(())
 }

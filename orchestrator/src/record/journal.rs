@@ -76,8 +76,12 @@ pub enum Event {
         kind: String,
         /// Rig (or run id).
         rig: String,
-        /// Its pid.
-        pid: u32,
+        /// Its pid (on its host), if it had started.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        pid: Option<u32>,
+        /// The host it ran on, if not the orchestrator's.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
         /// Exit status as text.
         status: String,
     },

@@ -215,7 +215,8 @@ mod tests {
             Event::ActorFailed {
                 kind: "camera".into(),
                 rig: "rig0".into(),
-                pid: 9,
+                pid: Some(9),
+                host: None,
                 status: "killed by signal 9".into(),
             },
         ];

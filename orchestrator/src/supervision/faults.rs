@@ -18,7 +18,8 @@ impl Supervisor<'_> {
             _ => None,
         };
         let mut ids = Vec::new();
-        // The simulator comes first: an emulated bus's driver needs the terminal it opens.
+        // The simulator (a real rig's presenter) comes first: an emulated bus's driver needs
+        // the terminal it opens, and the self-test the scene it serves.
         for (kind, config) in rig_actors(self.exp, self.stage.kind, rig, self.stage.out)? {
             let config = match (&bus, kind) {
                 (Some(b), ActorKind::Simulator) => b.simulator_config(&config)?,
@@ -48,10 +49,6 @@ impl Supervisor<'_> {
                 Purpose::Rig(rig.id().to_string()),
             )?;
             ids.push(p.id);
-        }
-        // A real rig's scene is presented by the operator or a fixture, not a simulator.
-        if let Some(p) = crate::deployment::presenter(self.stage, rig, instance)? {
-            self.presenters.insert(rig.id().to_string(), p);
         }
         Ok(ids)
     }
@@ -128,7 +125,9 @@ impl Supervisor<'_> {
         self.journal.append(&Event::ActorFailed {
             kind: p.kind.name().into(),
             rig: p.scope().into(),
-            pid: p.pid,
+            // A process another host never started has no pid.
+            pid: (p.pid != 0).then_some(p.pid),
+            host: p.host.clone(),
             status: status.into(),
         })?;
         Ok(format!("{} exited with {status}", p.describe()))

@@ -64,8 +64,6 @@ struct Supervisor<'a> {
     pool: RigPool,
     leases: Leases,
     tests: BTreeMap<String, SelfTestRun>,
-    /// Real rigs' scene presenters, by rig (see `crate::deployment::presenter`).
-    presenters: BTreeMap<String, crate::deployment::presenter::Presenter>,
     finished: usize,
     progress: Progress,
     /// Hosts lost and not yet back, and when they were lost.
@@ -106,7 +104,6 @@ pub(crate) async fn supervise(
         pool: RigPool::default(),
         leases: Leases::new(deadline),
         tests: BTreeMap::new(),
-        presenters: BTreeMap::new(),
         finished: 0,
         progress: Progress::new(stage.runs.len()),
         lost_hosts,

@@ -399,3 +399,57 @@ fn the_readme_example_of_a_real_s0_and_a_real_s1_rig_is_valid() {
     let e = Experiment::parse(&s1, "README (S1)").unwrap();
     assert_eq!(e.rigs[0].id(), "hand0");
 }
+
+#[test]
+fn a_real_rig_is_placed_on_its_host_only_in_a_lab_and_its_presenter_comes_first() {
+    let on_a = S0_REAL.replace(
+        "present = \"fixed\"\n",
+        "present = \"fixed\"\nhost = \"A\"\n",
+    );
+    let m = err(&on_a);
+    assert!(
+        m.contains("`host` places a rig on another host: it needs a [cluster] section"),
+        "{m}"
+    );
+    let lab = format!("{on_a}[cluster]\n");
+    let exp = Experiment::parse(&lab, "lab.toml").unwrap();
+    assert_eq!(exp.rigs[0].placement(), (Some("A"), &[][..]));
+    let m = err(&format!(
+        "{}[cluster]\n",
+        S0_REAL.replace(
+            "present = \"fixed\"\n",
+            "present = \"fixed\"\nhost = \"lab pc\"\n"
+        )
+    ));
+    assert!(m.contains("`host`: `lab pc`"), "{m}");
+    // A real rig has no labels: it is wired to one PC.
+    let m = err(&format!(
+        "{}[cluster]\n",
+        S0_REAL.replace(
+            "present = \"fixed\"\n",
+            "present = \"fixed\"\nlabels = [\"cyton\"]\n"
+        )
+    ));
+    assert!(m.contains("unknown field `labels`"), "{m}");
+    // Its presenter runs first, writing under the output folder of wherever it runs.
+    let out = std::path::Path::new("/res/lab");
+    let actors = crate::deployment::rig_actors(
+        &exp,
+        crate::experiment::ExperimentKind::Graspability,
+        &exp.rigs[0],
+        out,
+    )
+    .unwrap();
+    assert_eq!(actors[0].0, ActorKind::Presenter);
+    let c: crate::deployment::presenter::PresenterConfig =
+        serde_json::from_str(&actors[0].1).unwrap();
+    assert_eq!(
+        (
+            c.rig.as_str(),
+            c.present,
+            c.object.as_deref(),
+            c.out.as_path()
+        ),
+        ("cyton0", Present::Fixed, Some("pin"), out)
+    );
+}
