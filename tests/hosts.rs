@@ -858,3 +858,74 @@ fn s0_outputs(dir: &Path) -> (Vec<u8>, Vec<u8>) {
     let read = |f: &str| std::fs::read(dir.join(f)).unwrap_or_else(|e| panic!("{f}: {e}"));
     (read("summary.csv"), read("trials.csv"))
 }
+
+/// The benchmarks' stand-in agents (`--stand-in-record-ms`) serve a whole coin experiment, its
+/// leases cycling on a quantum, without starting a single process: every run finishes with
+/// its episodes journaled in order, each self-test passed, and the agents' rigs log their idle
+/// time between leases.
+#[test]
+fn stand_in_agents_serve_an_experiment_and_start_no_process() {
+    let Some(mut lab) = Lab::new(&["O", "A"]) else {
+        return;
+    };
+    let dir = scratch("hosts-stand-in");
+    let mut text = format!(
+        "name = \"stand-in\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.1]\nseeds = 6\n\
+         episodes = 30\ngreedy_episodes = 0\n[leases]\nquantum_trials = 10\n\
+         [cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\nplain_tcp = true\n"
+    );
+    for a in 0..2 {
+        for r in 0..2 {
+            text.push_str(&format!(
+                "[[rigs]]\nid = \"s{a}r{r}\"\nkind = \"sim\"\nhost = \"s{a}\"\n"
+            ));
+        }
+        let mut cmd = lab.temper_on("A");
+        cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
+            .args(["--name", &format!("s{a}"), "--stand-in-record-ms", "2"])
+            .arg("--work-dir")
+            .arg(dir.join(format!("s{a}")));
+        lab.spawn(cmd, Stdio::null());
+    }
+    let exp = dir.join("stand-in.toml");
+    std::fs::write(&exp, text).unwrap();
+    let out = dir.join("out");
+    let (status, stdout, stderr) = run(run_on_o(&lab, &exp, &out), LIMIT);
+    assert!(status.success(), "{stdout}\n{stderr}");
+    // Both agents run in A's namespace.
+    let agents: Vec<u32> = processes_with_arg("--stand-in-record-ms")
+        .into_iter()
+        .filter(|(pid, a)| a.get(1).is_some_and(|x| x == "agent") && lab.runs_on(*pid, "A"))
+        .map(|(pid, _)| pid)
+        .collect();
+    assert_eq!(agents.len(), 2, "{agents:?}");
+    for a in &agents {
+        let children = processes_with_arg(&format!("temper_{a}_a1_"));
+        assert!(children.is_empty(), "a stand-in agent started {children:?}");
+    }
+    let events = journal(&out);
+    let count = |kind: &str| events.iter().filter(|e| e["event"] == kind).count();
+    assert_eq!(count("run-finished"), 6);
+    assert_eq!(count("episode"), 6 * 30);
+    assert_eq!(count("self-test"), 4);
+    assert!(count("lease-granted") >= 18, "each run takes three leases");
+    for run in events.iter().filter(|e| e["event"] == "run-started") {
+        let id = run["run_id"].as_str().unwrap();
+        let episodes: Vec<u64> = events
+            .iter()
+            .filter(|e| e["event"] == "episode" && e["run_id"] == id)
+            .map(|e| e["episode"].as_u64().unwrap())
+            .collect();
+        assert_eq!(episodes, (0..30).collect::<Vec<u64>>(), "run {id}");
+    }
+    let idle: usize = ["s0", "s1"]
+        .iter()
+        .map(|h| {
+            std::fs::read_to_string(dir.join(h).join("stand-in.jsonl"))
+                .unwrap_or_default()
+                .lines()
+                .count()
+        })
+        .sum();
+    assert!(idle > 0, "no rig logged its idle time between leases");
+}

@@ -46,7 +46,12 @@ pub fn reason(line: &str) -> &str {
 /// The tap, for the binary's tracing subscriber: zenoh's transport at debug level, whatever
 /// the subscriber's own filter shows.
 pub fn layer<S: tracing::Subscriber>() -> Filtered<Tap, Targets, S> {
-    Tap.with_filter(Targets::new().with_target("zenoh_transport", tracing::Level::DEBUG))
+    // Only the session handshakes: a wider target would have zenoh format every debug line
+    // of its data path for this layer.
+    Tap.with_filter(Targets::new().with_target(
+        "zenoh_transport::unicast::establishment",
+        tracing::Level::DEBUG,
+    ))
 }
 
 /// The layer behind [`layer`].

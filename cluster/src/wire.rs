@@ -10,6 +10,10 @@ use temper_protocol::PROTOCOL_VERSION;
 use temper_protocol::codec::{self, CodecError};
 use temper_protocol::control::{ActorKind, Report};
 
+/// How often an agent sends the heartbeats it heard ([`HostEvent::Heartbeats`]): well within
+/// any process's heartbeat timeout, and one message per host instead of one per process.
+pub const HEARTBEAT_BATCH: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// The first four bytes of every cluster message.
 pub const MAGIC: [u8; 4] = *b"TMPR";
 
@@ -209,10 +213,11 @@ pub enum HostEvent {
         /// The learner's checkpoint file, if it has one.
         checkpoint: Option<Vec<u8>>,
     },
-    /// Process `id` sent a heartbeat.
-    Heartbeat {
-        /// The orchestrator's process id.
-        id: u64,
+    /// The processes that sent a heartbeat since the agent's last such event: an agent
+    /// gathers them and sends one event every [`HEARTBEAT_BATCH`], not one per process.
+    Heartbeats {
+        /// Their orchestrator's process ids.
+        ids: Vec<u64>,
     },
     /// A control message on the host that did not decode.
     Malformed(String),

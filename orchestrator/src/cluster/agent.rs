@@ -406,13 +406,19 @@ impl Host {
                     .map_err(|e| anyhow::anyhow!("cannot publish an event: {e}"))
             }
         };
-        let mut beat = tokio::time::interval(Duration::from_secs(1));
+        // The heartbeats heard since the last batch, by the orchestrator's process ids.
+        let mut beats = std::collections::BTreeSet::new();
+        let mut beat = tokio::time::interval(wire::HEARTBEAT_BATCH);
         loop {
             tokio::select! {
                 Some(ev) = self.stand_in_events.recv() => publish(ev).await?,
-                _ = beat.tick(), if self.stand_ins.is_some() => {
-                    for ev in self.stand_ins.as_ref().map(StandIns::heartbeats).unwrap_or_default() {
-                        publish(ev).await?;
+                _ = beat.tick() => {
+                    if let Some(stand_ins) = &self.stand_ins {
+                        beats.extend(stand_ins.playing());
+                    }
+                    if !beats.is_empty() {
+                        let ids = std::mem::take(&mut beats).into_iter().collect();
+                        publish(HostEvent::Heartbeats { ids }).await?;
                     }
                 }
                 q = requests.recv_async() => {
@@ -440,6 +446,12 @@ impl Host {
                 Some(msg) = self.inbound.recv() => {
                     if let Inbound::Report(Report::Started { run_id, pid }) = &msg {
                         self.learner_started(run_id, *pid);
+                    }
+                    if let Inbound::Heartbeat(hb) = &msg
+                        && let Some(p) = self.procs.running().find(|p| p.pid == hb.pid)
+                        && let Some(id) = self.by_local.get(&p.id)
+                    {
+                        beats.insert(*id);
                     }
                     if let Some(ev) = self.event_of(msg) {
                         publish(ev).await?;
@@ -581,11 +593,8 @@ impl Host {
                     checkpoint,
                 })
             }
-            Inbound::Heartbeat(hb) => {
-                let local = self.procs.running().find(|p| p.pid == hb.pid)?.id;
-                let id = *self.by_local.get(&local)?;
-                Some(HostEvent::Heartbeat { id })
-            }
+            // Gathered by the caller into one `Heartbeats` event.
+            Inbound::Heartbeat(_) => None,
             Inbound::Malformed(why) => Some(HostEvent::Malformed(why)),
             // Only the orchestrator's own cluster produces these; an agent's never does.
             Inbound::Remote { .. } | Inbound::Beat(_) | Inbound::Cluster(_) => None,

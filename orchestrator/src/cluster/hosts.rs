@@ -410,9 +410,9 @@ async fn hear_hosts(
                     checkpoint,
                 })
                 .is_ok(),
-            Ok(HostEvent::Heartbeat { id }) => {
-                sinks.inbound.send(Inbound::Beat(id as usize)).is_ok()
-            }
+            Ok(HostEvent::Heartbeats { ids }) => ids
+                .into_iter()
+                .all(|id| sinks.inbound.send(Inbound::Beat(id as usize)).is_ok()),
             Ok(HostEvent::Malformed(why)) => sinks
                 .inbound
                 .send(Inbound::Malformed(format!("on host {host}: {why}")))

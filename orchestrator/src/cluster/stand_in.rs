@@ -99,7 +99,8 @@ impl StandIns {
         let learner = s.kind == ActorKind::Learner;
         let task = if learner {
             let config = LearnerConfig::parse(Some(&s.config_json))?;
-            Some(match config {
+            match config {
+                // Passes at once, then waits for the orchestrator's signal, as a self-test does.
                 LearnerConfig::SelfTest(_) => {
                     outbox.send(HostEvent::Report {
                         from: Some(s.id),
@@ -110,8 +111,7 @@ impl StandIns {
                         },
                         checkpoint: None,
                     });
-                    outbox.exit(s.id, 0);
-                    return Ok(());
+                    None
                 }
                 LearnerConfig::Coin(c) => {
                     if let Some(idle) = self.idle_since.remove(&s.rig)
@@ -123,12 +123,18 @@ impl StandIns {
                         });
                         let _ = writeln!(f, "{line}");
                     }
-                    tokio::spawn(coin(s.id, c, checkpoint, self.period, outbox.clone()))
+                    Some(tokio::spawn(coin(
+                        s.id,
+                        c,
+                        checkpoint,
+                        self.period,
+                        outbox.clone(),
+                    )))
                 }
                 LearnerConfig::Graspability(_) => {
                     anyhow::bail!("a stand-in agent plays coin learners only")
                 }
-            })
+            }
         } else {
             None
         };
@@ -170,12 +176,9 @@ impl StandIns {
         }
     }
 
-    /// A heartbeat of every process still playing.
-    pub fn heartbeats(&self) -> Vec<HostEvent> {
-        self.playing
-            .keys()
-            .map(|&id| HostEvent::Heartbeat { id })
-            .collect()
+    /// The processes still playing (each sends its heartbeats).
+    pub fn playing(&self) -> impl Iterator<Item = u64> + '_ {
+        self.playing.keys().copied()
     }
 
     /// Ends every process (the orchestrator is gone).

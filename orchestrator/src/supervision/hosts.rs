@@ -40,7 +40,19 @@ impl Supervisor<'_> {
                 return Ok(None);
             }
             if let Some(bytes) = checkpoint {
-                write_atomically(&self.checkpoint_path(run), &bytes)?;
+                // A real rig's trial cannot be replayed to the same bytes: its checkpoint is
+                // written at once. A sim rig's is held, and written before the run's next
+                // lease, every few seconds, and at the stage's end (see `write_held`).
+                let real = self.runs[run]
+                    .rig
+                    .as_deref()
+                    .and_then(|r| self.pool.kind(r))
+                    == Some(crate::experiment::RigKind::Real);
+                if real {
+                    write_atomically(&self.checkpoint_path(run), &bytes)?;
+                } else {
+                    self.held.insert(run, bytes);
+                }
             }
         }
         self.on_inbound(Inbound::Report(report))
@@ -212,6 +224,30 @@ impl Supervisor<'_> {
 
 /// Writes `bytes` to `path` through a temporary file and a rename: the old file or the new
 /// one, never half of one.
+impl Supervisor<'_> {
+    /// Writes the remote checkpoints held (of run `only`, or all). Holding them keeps a file
+    /// rename off every record of a remote learner; the disk lags by a few seconds, and a
+    /// checkpoint behind the journal is safe: its learner replays the records between, to the
+    /// same bytes, and the journal takes none twice.
+    pub(super) fn write_held(&mut self, only: Option<usize>) -> std::io::Result<()> {
+        let runs: Vec<usize> = match only {
+            Some(run) => self
+                .held
+                .contains_key(&run)
+                .then_some(run)
+                .into_iter()
+                .collect(),
+            None => self.held.keys().copied().collect(),
+        };
+        for run in runs {
+            if let Some(bytes) = self.held.remove(&run) {
+                write_atomically(&self.checkpoint_path(run), &bytes)?;
+            }
+        }
+        Ok(())
+    }
+}
+
 fn write_atomically(path: &std::path::Path, bytes: &[u8]) -> std::io::Result<()> {
     if let Some(dir) = path.parent() {
         std::fs::create_dir_all(dir)?;

@@ -62,6 +62,7 @@ impl Supervisor<'_> {
 
     /// Starts the learner of a granted lease, from the run's checkpoint when it has one.
     pub(super) fn start_learner(&mut self, g: Grant) -> anyhow::Result<()> {
+        self.write_held(Some(g.run))?;
         let path = self.checkpoint_path(g.run);
         if let Some(dir) = path.parent() {
             std::fs::create_dir_all(dir)?;

@@ -70,6 +70,10 @@ struct Supervisor<'a> {
     lost_hosts: &'a mut BTreeMap<String, Instant>,
     /// Runs whose learner was on a lost host, and when they may ask for a lease again.
     fenced: Vec<(Instant, usize)>,
+    /// Remote learners' newest checkpoints not yet on disk, by run (see `write_held`), and
+    /// when they were last all written.
+    held: BTreeMap<usize, Vec<u8>>,
+    held_written: Instant,
 }
 
 /// Runs the stage's runs on its rigs until every run finished, a fault ends the experiment,
@@ -108,6 +112,8 @@ pub(crate) async fn supervise(
         progress: Progress::new(stage.runs.len()),
         lost_hosts,
         fenced: Vec::new(),
+        held: BTreeMap::new(),
+        held_written: Instant::now(),
     };
     for rig in &exp.rigs {
         // A rig whose host is lost waits for the host, and then starts and tests itself.
@@ -131,6 +137,7 @@ pub(crate) async fn supervise(
     loop {
         s.grant_leases()?;
         if s.finished == stage.runs.len() {
+            s.write_held(None)?;
             s.progress.done();
             return Ok(Outcome::Complete);
         }
@@ -159,11 +166,16 @@ pub(crate) async fn supervise(
                 )))),
         };
         if let Some(o) = step? {
+            s.write_held(None)?;
             s.progress.done();
             return Ok(o);
         }
     }
 }
+
+/// How long a remote learner's newest checkpoint may wait in memory before it is written
+/// (its run's next lease and the stage's end write it at once).
+const HOLD_CHECKPOINTS: Duration = Duration::from_secs(5);
 
 /// The object a run's learner needs on its rig.
 fn object_of(spec: &Planned) -> String {
@@ -234,6 +246,10 @@ impl Supervisor<'_> {
     /// Once a second: hung or late processes are killed (a learner's lease is revoked
     /// first), and overdue leases are revoked.
     fn on_tick(&mut self) -> Step {
+        if self.held_written.elapsed() >= HOLD_CHECKPOINTS {
+            self.write_held(None)?;
+            self.held_written = Instant::now();
+        }
         let activity = self.exp.timeouts.activity_s.duration();
         let startup = self.exp.supervision.startup_s.duration();
         let late = self
