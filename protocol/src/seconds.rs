@@ -22,6 +22,28 @@ pub const OUT_OF_BOUNDS: [(&str, &str); 3] = [
     ("-1", "must be more than 0 s"),
 ];
 
+/// How `T`'s JSON parse fails to refuse an [`OUT_OF_BOUNDS`] value at any of `paths` (dotted:
+/// `settle.timeout_s`) by naming its bound, one `path = value: what it said` each; empty when it
+/// refuses them all as it should. What every config's tests run on its duration fields.
+pub fn out_of_bounds_accepted<T: serde::de::DeserializeOwned>(paths: &[&str]) -> Vec<String> {
+    let mut failures = Vec::new();
+    for path in paths {
+        for (value, bound) in OUT_OF_BOUNDS {
+            let json = path.rsplit('.').fold(value.to_string(), |inner, key| {
+                format!("{{\"{key}\":{inner}}}")
+            });
+            match serde_json::from_str::<T>(&json) {
+                Ok(_) => failures.push(format!("{path} = {value}: accepted")),
+                Err(e) if !e.to_string().contains(bound) => {
+                    failures.push(format!("{path} = {value}: {e}"))
+                }
+                Err(_) => {}
+            }
+        }
+    }
+    failures
+}
+
 /// A value that is no duration a config may hold.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum SecondsError {
@@ -192,6 +214,41 @@ impl fmt::Display for SecondsOrZero {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_shared_bounds_check_names_what_a_config_accepts_or_misnames() {
+        #[derive(Deserialize)]
+        #[allow(dead_code)]
+        struct Bounded {
+            #[serde(default = "one")]
+            t: Seconds,
+        }
+        fn one() -> Seconds {
+            Seconds::lit(1.0)
+        }
+        #[derive(Deserialize)]
+        #[allow(dead_code)]
+        struct Plain {
+            #[serde(default)]
+            inner: Inner,
+        }
+        #[derive(Deserialize, Default)]
+        #[allow(dead_code)]
+        struct Inner {
+            #[serde(default)]
+            t: f64,
+        }
+        assert_eq!(
+            out_of_bounds_accepted::<Bounded>(&["t"]),
+            Vec::<String>::new()
+        );
+        let accepted = out_of_bounds_accepted::<Plain>(&["inner.t"]);
+        assert_eq!(accepted.len(), OUT_OF_BOUNDS.len(), "{accepted:?}");
+        assert!(
+            accepted[0].starts_with("inner.t = 1e20: accepted"),
+            "{accepted:?}"
+        );
+    }
 
     #[derive(Debug, Deserialize, Serialize)]
     struct Cfg {

@@ -281,15 +281,13 @@ mod tests {
 
     #[test]
     fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
-        for field in ["connect_timeout_s", "reply_timeout_s"] {
-            for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-                let json = format!(r#"{{"{field}":{value}}}"#);
-                let e = serde_json::from_str::<Config>(&json)
-                    .unwrap_err()
-                    .to_string();
-                assert!(e.contains(bound), "{json}: {e}");
-            }
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<Config>(&[
+                "connect_timeout_s",
+                "reply_timeout_s"
+            ]),
+            Vec::<String>::new()
+        );
         let c: Config = serde_json::from_str(r#"{"motion":{"speeds":{"period_s":0.5}}}"#).unwrap();
         assert_eq!(c.motion.speeds.period_s, Seconds::lit(0.5));
         let e = serde_json::from_str::<Config>(r#"{"motion":{"speeds":{"period_s":1e20}}}"#)

@@ -108,15 +108,13 @@ mod tests {
 
     #[test]
     fn seconds_out_of_range_are_refused_at_parse_naming_the_bound() {
-        for field in ["connect_timeout_s", "reply_timeout_s"] {
-            for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-                let json = format!(r#"{{"{field}":{value}}}"#);
-                let e = serde_json::from_str::<Config>(&json)
-                    .unwrap_err()
-                    .to_string();
-                assert!(e.contains(bound), "{json}: {e}");
-            }
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<Config>(&[
+                "connect_timeout_s",
+                "reply_timeout_s"
+            ]),
+            Vec::<String>::new()
+        );
         let cfg: Config = serde_json::from_str(r#"{"reply_timeout_s":2.5}"#).unwrap();
         assert_eq!(cfg.reply_timeout_s.get(), 2.5);
         assert_eq!(cfg.connect_timeout_s, Config::default().connect_timeout_s);

@@ -214,13 +214,10 @@ mod tests {
             serde_json::from_str(r#"{"connect_timeout_s":2.5,"scene":{"table":{"seed":7}}}"#)
                 .unwrap();
         assert_eq!((c.connect_timeout_s.get(), c.scene.table.seed), (2.5, 7));
-        for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-            let json = format!(r#"{{"connect_timeout_s":{value}}}"#);
-            let e = serde_json::from_str::<ActorConfig>(&json)
-                .unwrap_err()
-                .to_string();
-            assert!(e.contains(bound), "{json}: {e}");
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<ActorConfig>(&["connect_timeout_s"]),
+            Vec::<String>::new()
+        );
         assert!(serde_json::from_str::<ActorConfig>(r#"{"connect_timeout":1}"#).is_err());
     }
 

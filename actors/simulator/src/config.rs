@@ -116,11 +116,10 @@ mod tests {
 
     #[test]
     fn a_bad_cycle_is_refused_at_parse_naming_the_bound() {
-        for (cycle, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-            let json = format!(r#"{{"smart_camera":{{"cycle_s":{cycle}}}}}"#);
-            let e = parse(&json).map_or_else(|e| e.to_string(), |_| String::new());
-            assert!(e.contains(bound), "cycle_s {cycle}: {e}");
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<Config>(&["smart_camera.cycle_s"]),
+            Vec::<String>::new()
+        );
         let c = parse(r#"{"smart_camera":{"cycle_s":0.5}}"#).expect("valid config");
         assert_eq!(c.smart_camera.cycle_s.get(), 0.5);
     }

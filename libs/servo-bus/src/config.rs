@@ -161,13 +161,10 @@ mod tests {
 
     #[test]
     fn a_settle_timeout_out_of_bounds_is_refused_at_parse_naming_the_bound() {
-        for (value, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-            let json = format!(r#"{{"settle":{{"timeout_s":{value}}}}}"#);
-            let e = serde_json::from_str::<BusConfig>(&json)
-                .unwrap_err()
-                .to_string();
-            assert!(e.contains(bound), "{json}: {e}");
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<BusConfig>(&["settle.timeout_s"]),
+            Vec::<String>::new()
+        );
         let c: BusConfig = serde_json::from_str(r#"{"settle":{"timeout_s":0.5}}"#).unwrap();
         assert_eq!(c.settle.timeout_s.duration(), Duration::from_millis(500));
     }

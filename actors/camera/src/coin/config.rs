@@ -176,13 +176,10 @@ mod tests {
 
     #[test]
     fn a_bad_answer_timeout_is_refused_at_parse_naming_the_bound() {
-        for (t, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-            let json = format!(r#"{{"answer_timeout_s":{t}}}"#);
-            let e = serde_json::from_str::<UdpConfig>(&json)
-                .unwrap_err()
-                .to_string();
-            assert!(e.contains(bound), "answer_timeout_s {t}: {e}");
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<UdpConfig>(&["answer_timeout_s"]),
+            Vec::<String>::new()
+        );
         let c: UdpConfig = serde_json::from_str(r#"{"answer_timeout_s":0.25}"#).unwrap();
         assert_eq!(
             c.validate().unwrap().answer_timeout,

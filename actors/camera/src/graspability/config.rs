@@ -219,15 +219,13 @@ mod tests {
 
     #[test]
     fn the_sim_sources_timeouts_are_seconds_refused_at_parse_naming_the_bound() {
-        for field in ["connect_timeout_s", "reply_timeout_s"] {
-            for (v, bound) in temper_protocol::seconds::OUT_OF_BOUNDS {
-                let json = format!(r#"{{"{field}":{v}}}"#);
-                let e = serde_json::from_str::<DepthConfig>(&json)
-                    .unwrap_err()
-                    .to_string();
-                assert!(e.contains(bound), "{field} {v}: {e}");
-            }
-        }
+        assert_eq!(
+            temper_protocol::seconds::out_of_bounds_accepted::<DepthConfig>(&[
+                "connect_timeout_s",
+                "reply_timeout_s"
+            ]),
+            Vec::<String>::new()
+        );
         let c: DepthConfig = serde_json::from_str(r#"{"reply_timeout_s":2.5}"#).unwrap();
         assert_eq!(c.reply_timeout_s.get(), 2.5);
         assert_eq!(
