@@ -218,13 +218,6 @@ async fn adopt(
         opts.name, opts.lab
     );
     let mut host = Host::start(opts, adoption)?;
-    if let Some(period) = opts.stand_in {
-        host.stand_ins = Some(StandIns::new(
-            period,
-            host.stand_in_tx.clone(),
-            &opts.work_dir,
-        ));
-    }
     let _token = z
         .liveliness()
         .declare_token(keys.host_alive(&opts.name))
@@ -357,7 +350,6 @@ struct Host {
     started: BTreeMap<u64, Started>,
     /// A bench's stand-ins, which play the processes instead (see [`super::stand_in`]).
     stand_ins: Option<StandIns>,
-    stand_in_tx: mpsc::UnboundedSender<HostEvent>,
     stand_in_events: mpsc::UnboundedReceiver<HostEvent>,
 }
 
@@ -372,8 +364,9 @@ impl Host {
         let control = ControlPlane::start(domain.prefix(), in_tx)?;
         let (stand_in_tx, stand_in_events) = mpsc::unbounded_channel();
         Ok(Self {
-            stand_ins: None,
-            stand_in_tx,
+            stand_ins: opts
+                .stand_in
+                .map(|period| StandIns::new(period, stand_in_tx, &opts.work_dir)),
             stand_in_events,
             procs: Processes::new(domain.prefix(), exit_tx),
             domain,
