@@ -342,6 +342,25 @@ fn assert_fenced(events: &[serde_json::Value], host: &str) {
     }
 }
 
+/// After `host` rejoined, a rig of it passed a self-test before the host's next lease.
+fn assert_self_tested_on_rejoin(events: &[serde_json::Value], host: &str) {
+    let back = events
+        .iter()
+        .position(|e| e["event"] == "host-joined" && e["host"] == host && e["rejoined"] == true)
+        .unwrap_or_else(|| panic!("{host} did not rejoin"));
+    let next_lease = events[back..]
+        .iter()
+        .position(|e| e["event"] == "lease-granted" && e["host"] == host)
+        .map(|i| back + i)
+        .unwrap_or_else(|| panic!("{host} got no lease after it rejoined"));
+    assert!(
+        events[back..next_lease]
+            .iter()
+            .any(|e| e["event"] == "self-test" && e["passed"] == true),
+        "{host}'s rig was leased before its self-test"
+    );
+}
+
 #[test]
 fn a_host_killed_mid_experiment_is_aborted_never_failed_and_self_tests_when_back() {
     let Some(mut lab) = Lab::new(&["O", "A", "B"]) else {
@@ -390,20 +409,7 @@ fn a_host_killed_mid_experiment_is_aborted_never_failed_and_self_tests_when_back
         !events.iter().any(|e| e["event"] == "actor-failed"),
         "a host fault counted as a failure"
     );
-    // After B rejoined, each of its rigs tested itself before B's next lease.
-    let back = events
-        .iter()
-        .position(|e| e["event"] == "host-joined" && e["host"] == "B" && e["rejoined"] == true)
-        .expect("B rejoined");
-    let next_lease = events[back..]
-        .iter()
-        .position(|e| e["event"] == "lease-granted" && e["host"] == "B")
-        .map(|i| back + i)
-        .expect("B got a lease after it rejoined");
-    let tested = events[back..next_lease]
-        .iter()
-        .any(|e| e["event"] == "self-test" && e["passed"] == true);
-    assert!(tested, "B's rig was leased before its self-test");
+    assert_self_tested_on_rejoin(&events, "B");
     assert_fenced(&events, "B");
 }
 
@@ -834,21 +840,7 @@ fn a_real_rig_on_an_agent_runs_s0_there_and_is_left_safe_on_a_partition() {
             .all(|e| e["host"] == "A"),
         "a lease of the rig not on A"
     );
-    let back = events
-        .iter()
-        .position(|e| e["event"] == "host-joined" && e["host"] == "A" && e["rejoined"] == true)
-        .expect("A rejoined");
-    let next_lease = events[back..]
-        .iter()
-        .position(|e| e["event"] == "lease-granted")
-        .map(|i| back + i)
-        .expect("a lease after A rejoined");
-    assert!(
-        events[back..next_lease]
-            .iter()
-            .any(|e| e["event"] == "self-test" && e["passed"] == true),
-        "the rig was leased before its self-test"
-    );
+    assert_self_tested_on_rejoin(&events, "A");
     drop(lab);
     cyton.robot.stop();
 }
