@@ -29,6 +29,11 @@ pub(crate) enum Command {
         /// run; with an experiment file, runs it adds (more seeds, grid points) run too.
         #[arg(long, value_name = "DIR")]
         resume: Option<PathBuf>,
+        /// Record every message between each rig's actors into
+        /// `<out>/recordings/<rig>/<run>.mcap` (the file's `[record]` with its defaults, if it
+        /// has none).
+        #[arg(long)]
+        record: bool,
     },
     /// Rewrite summary.csv, the figures and report.md of a finished run from its journal.
     Report {
@@ -79,6 +84,11 @@ pub(crate) enum Command {
         /// The benchmark's options, passed on.
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
+    },
+    /// Look into a recording (`<out>/recordings/<rig>/<run>.mcap`).
+    Record {
+        #[command(subcommand)]
+        action: RecordAction,
     },
     /// Check a rig's Dynamixel bus before an experiment.
     Rig {
@@ -155,6 +165,26 @@ pub(crate) enum Command {
         /// Speak another protocol version, as a build of other sources would (interop tests).
         #[arg(long, hide = true, default_value_t = PROTOCOL_VERSION)]
         as_protocol_version: u32,
+    },
+}
+
+#[derive(Debug, Subcommand)]
+pub(crate) enum RecordAction {
+    /// Channels, message counts, time span, lost samples, and whether the file was cut off.
+    Info {
+        /// The MCAP file.
+        file: PathBuf,
+    },
+    /// Write a JSON channel's numeric fields as CSV on stdout (one row per message).
+    Export {
+        /// The MCAP file.
+        file: PathBuf,
+        /// The channel (`arm/s0_status`, `gripper/status`, `learner/reports`).
+        #[arg(long)]
+        topic: String,
+        /// CSV output (the one format there is; say it, so a later one can be added).
+        #[arg(long, required = true)]
+        csv: bool,
     },
 }
 

@@ -12,7 +12,7 @@ use temper_protocol::control::ActorKind;
 use temper_runtime::ActorArgs;
 use temper_runtime::shutdown::Shutdown;
 
-use crate::cli::{Command, RigAction};
+use crate::cli::{Command, RecordAction, RigAction};
 
 fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
     match kind {
@@ -24,6 +24,7 @@ fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
         ActorKind::Perception => temper_perception::run(args),
         ActorKind::GraspPlanning => temper_grasp_planning::run(args),
         ActorKind::Presenter => temper_orchestrator::deployment::presenter::run(args),
+        ActorKind::Recorder => temper_recorder::run(args),
         ActorKind::Orchestrator => {
             anyhow::bail!("`orchestrator` is the control plane, not an actor: use `temper run`")
         }
@@ -106,8 +107,9 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
             experiment,
             out,
             resume,
+            record,
         } => {
-            let exp = match (&experiment, &resume) {
+            let mut exp = match (&experiment, &resume) {
                 // A name that is not a file: a built-in experiment (`temper run impulsiveness-sweep`).
                 (Some(path), _) if !path.exists() => {
                     match path.to_str().and_then(Experiment::built_in) {
@@ -119,6 +121,9 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 (None, Some(dir)) => Experiment::load(&dir.join("experiment.toml"))?,
                 (None, None) => Experiment::default_experiment(),
             };
+            if record && exp.record.is_none() {
+                exp.record = Some(Default::default());
+            }
             let out = resume
                 .clone()
                 .or(out)
@@ -157,6 +162,25 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                     ExitCode::from(130)
                 }
             })
+        }
+        Command::Record {
+            action: RecordAction::Info { file },
+        } => {
+            print!("{}", temper_recording::info(&file)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Record {
+            action:
+                RecordAction::Export {
+                    file,
+                    topic,
+                    csv: _,
+                },
+        } => {
+            let recording = temper_recording::read(&file)?;
+            let rows = temper_recording::export_csv(&recording, &topic, std::io::stdout().lock())?;
+            eprintln!("temper: {rows} rows of `{topic}`");
+            Ok(ExitCode::SUCCESS)
         }
         Command::Report { dir } => {
             let exp = Experiment::load(&dir.join("experiment.toml"))?;

@@ -146,3 +146,27 @@ impl Topic for SimArmStateTopic {
     const PATH: &'static str = "sim/arm/state";
     const SCOPE: Scope = Scope::Rig;
 }
+
+crate::wire_struct!(ArmGoal {
+    header: Header,
+    motion: u32,
+    target_mm: [f32; 2]
+});
+
+crate::wire_struct!(ArmStatus {
+    header: Header,
+    outcome: u32,
+    position_m: [f32; 3],
+    reason: Reason
+});
+
+crate::wire_struct!(SimArmCommand {
+    header: Header,
+    target_m: [f32; 3]
+});
+
+crate::wire_struct!(SimArmState {
+    header: Header,
+    position_m: [f32; 3],
+    sim_time_ns: u64
+});

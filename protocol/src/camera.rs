@@ -82,3 +82,14 @@ impl Topic for CoinDetectionTopic {
     const PATH: &'static str = "camera/coin";
     const SCOPE: Scope = Scope::Rig;
 }
+
+crate::wire_struct!(CoinRequest { header: Header });
+
+crate::wire_struct!(CoinDetection {
+    header: Header,
+    outcome: u32,
+    position_mm: [f32; 2],
+    diameter_mm: f32,
+    malformed_datagrams: u64,
+    reason: Reason
+});

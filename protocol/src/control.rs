@@ -2,7 +2,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::{ControlTopic, Qos};
+use crate::{ControlTopic, Qos, Scope};
 
 /// The kinds of actor process.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
@@ -24,13 +24,15 @@ pub enum ActorKind {
     Learner,
     /// A real rig's scene presenter: the operator or a fixture, in place of a simulator.
     Presenter,
+    /// A rig's recorder: every message between the rig's actors into MCAP.
+    Recorder,
     /// The orchestrator's own control-plane endpoint.
     Orchestrator,
 }
 
 impl ActorKind {
     /// The kinds a process can be started as (`temper actor <name>`).
-    pub const STARTABLE: [ActorKind; 8] = [
+    pub const STARTABLE: [ActorKind; 9] = [
         Self::Simulator,
         Self::GripperDriver,
         Self::ArmDriver,
@@ -39,6 +41,7 @@ impl ActorKind {
         Self::GraspPlanning,
         Self::Learner,
         Self::Presenter,
+        Self::Recorder,
     ];
 
     /// The startable kind with this command-line name.
@@ -57,6 +60,7 @@ impl ActorKind {
             Self::GraspPlanning => "grasp-planning",
             Self::Learner => "learner",
             Self::Presenter => "presenter",
+            Self::Recorder => "recorder",
             Self::Orchestrator => "orchestrator",
         }
     }
@@ -175,6 +179,14 @@ pub enum Report {
         /// The checks run, or the failing one and why.
         detail: String,
     },
+    /// A rig's recording stopped before the stage's end (a write failed: a full disk); the
+    /// rig and the experiment go on.
+    RecordingStopped {
+        /// The rig.
+        rig: String,
+        /// Why.
+        reason: String,
+    },
 }
 
 /// `deployment/control/heartbeat`: lossy by nature, newest wins.
@@ -205,4 +217,34 @@ impl ControlTopic for ReportTopic {
         safe_overflow: false,
     };
     const MAX_LEN: usize = 1024;
+}
+
+/// A learner's report as its rig hears it (for the rig's recorder): numbered from 1 by the
+/// learner, because this topic may lose a report to a reader that falls behind, and such a
+/// reader must find out.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RigReport {
+    /// This learner's count of rig reports, from 1.
+    pub sent: u64,
+    /// When it was sent, `CLOCK_MONOTONIC` ns: a recorder orders it among the rig's messages.
+    pub stamp_ns: u64,
+    /// The report, as sent to the orchestrator.
+    pub report: Report,
+}
+
+/// `rig/learner/reports`: every report of the rig's learner, again on its rig; newest wins,
+/// so a slow reader never holds a learner up.
+pub struct RigReportTopic;
+impl ControlTopic for RigReportTopic {
+    type Message = RigReport;
+    const PATH: &'static str = "learner/reports";
+    const SCOPE: Scope = Scope::Rig;
+    const QOS: Qos = Qos {
+        buffer: 8,
+        history: 0,
+        max_publishers: 4,
+        max_subscribers: 2,
+        safe_overflow: true,
+    };
+    const MAX_LEN: usize = 1040;
 }

@@ -54,3 +54,14 @@ impl Topic for FrameRequestTopic {
 
 /// The service path of depth frames (a slice service; see the runtime's frame channel).
 pub const FRAME_PATH: &str = "camera/depth";
+
+crate::wire_struct!(FrameHeader {
+    header: Header,
+    width: u32,
+    height: u32,
+    intrinsics: [f64; 4],
+    camera_pose: [f64; 7],
+    device_time_ns: u64
+});
+
+crate::wire_struct!(FrameRequest { header: Header });

@@ -150,3 +150,21 @@ impl Topic for GripperStatusTopic {
     const PATH: &'static str = "gripper/status";
     const SCOPE: Scope = Scope::Rig;
 }
+
+crate::wire_struct!(GripperCommand {
+    header: Header,
+    op: u32,
+    action: u32
+});
+
+crate::wire_struct!(GripperStatus {
+    header: Header,
+    outcome: u32,
+    position: [u16; 2],
+    load: [u16; 2],
+    step: [u8; 2],
+    closed: [u8; 2],
+    clamped: [u8; 2],
+    device_time_ns: u64,
+    reason: Reason
+});

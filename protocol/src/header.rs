@@ -17,7 +17,17 @@ pub struct Header {
     pub stamp_ns: u64,
     /// Trace id of the episode or trial this message belongs to (0 = none).
     pub trace_id: u64,
+    /// This publisher's count of sends, from 1, stamped by the sender: a recorder finds the
+    /// samples it missed by the gaps.
+    pub sent: u64,
 }
+
+crate::wire_struct!(Header {
+    seq: u64,
+    stamp_ns: u64,
+    trace_id: u64,
+    sent: u64
+});
 
 impl Header {
     /// A header for request `seq` of trace `trace_id`; the sender stamps the time.
@@ -26,6 +36,7 @@ impl Header {
             seq,
             stamp_ns: 0,
             trace_id,
+            sent: 0,
         }
     }
 
@@ -35,6 +46,7 @@ impl Header {
             seq: self.seq,
             stamp_ns: 0,
             trace_id: self.trace_id,
+            sent: 0,
         }
     }
 }

@@ -30,6 +30,7 @@ pub mod servo;
 pub mod smart_camera;
 pub mod text;
 pub mod topic;
+pub mod wire;
 
 pub use header::Header;
 pub use seconds::{Seconds, SecondsError, SecondsOrZero};
@@ -37,7 +38,7 @@ pub use text::Reason;
 pub use topic::{ControlTopic, Qos, Scope, Topic};
 
 /// The protocol version of this build. Bump it whenever a message layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 
 /// Re-exported so payload crates derive `ZeroCopySend` against the same iceoryx2.
 #[cfg(feature = "ipc")]

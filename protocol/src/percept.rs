@@ -89,3 +89,23 @@ impl Topic for ScenePerceptTopic {
     const PATH: &'static str = "perception/scene";
     const SCOPE: Scope = Scope::Rig;
 }
+
+crate::wire_struct!(ObjectSummary {
+    centroid: [f64; 3],
+    centroid_camera: [f64; 3],
+    min: [f64; 3],
+    max: [f64; 3],
+    points: u32,
+    edges: u32
+});
+
+crate::wire_struct!(ScenePercept {
+    header: Header,
+    outcome: u32,
+    table: [f64; 4],
+    camera_to_table: [f64; 7],
+    count: u32,
+    objects_total: u32,
+    objects: [ObjectSummary; MAX_OBJECTS],
+    reason: Reason
+});

@@ -123,6 +123,21 @@ impl Topic for WorldStateTopic {
     const SCOPE: Scope = Scope::Rig;
 }
 
+crate::wire_struct!(ObjectReset {
+    header: Header,
+    trial_seed: u64,
+    object: u32
+});
+
+crate::wire_struct!(WorldRequest { header: Header });
+
+crate::wire_struct!(WorldState {
+    header: Header,
+    object: u32,
+    pose: [f64; 7],
+    sim_time_ns: u64
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

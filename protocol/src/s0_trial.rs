@@ -224,6 +224,53 @@ rig_topic!(S0ArmStatusTopic, S0ArmStatus, "arm/s0_status");
 rig_topic!(SimToolCommandTopic, SimToolCommand, "sim/tool/command");
 rig_topic!(SimToolStateTopic, SimToolState, "sim/tool/state");
 
+crate::wire_struct!(GraspPairsRequest {
+    header: Header,
+    object: u32,
+    source: u32
+});
+
+crate::wire_struct!(GraspPairs {
+    header: Header,
+    outcome: u32,
+    count: u32,
+    total: u32,
+    pairs: [[f64; 6]; MAX_PAIRS],
+    reason: Reason
+});
+
+crate::wire_struct!(S0ArmGoal {
+    header: Header,
+    step: u32,
+    action: u32,
+    pair: [f64; 6]
+});
+
+crate::wire_struct!(S0ArmStatus {
+    header: Header,
+    outcome: u32,
+    tool_pose: [f64; 7],
+    joints: [f64; 7],
+    duration_s: f64,
+    reason: Reason
+});
+
+crate::wire_struct!(SimToolCommand {
+    header: Header,
+    tool_pose: [f64; 7],
+    joints: [f64; 7],
+    duration_s: f64,
+    step: u32,
+    approach: u32
+});
+
+crate::wire_struct!(SimToolState {
+    header: Header,
+    tool_pose: [f64; 7],
+    holding: u32,
+    sim_time_ns: u64
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -47,3 +47,13 @@ impl Topic for SceneReadyTopic {
     const PATH: &'static str = "scene/ready";
     const SCOPE: Scope = Scope::Rig;
 }
+
+crate::wire_struct!(SceneReset {
+    header: Header,
+    episode_seed: u64
+});
+
+crate::wire_struct!(SceneReady {
+    header: Header,
+    sim_time_ns: u64
+});

@@ -111,6 +111,26 @@ impl Topic for GripperBusStateTopic {
     const SCOPE: Scope = Scope::Rig;
 }
 
+crate::wire_struct!(ServoBusWrite {
+    header: Header,
+    count: u8,
+    write: u8,
+    ids: [u8; MAX_SERVOS],
+    goal_position: [u16; MAX_SERVOS],
+    if_state: u64
+});
+
+crate::wire_struct!(ServoBusState {
+    header: Header,
+    count: u8,
+    error: [u8; MAX_SERVOS],
+    position: [u16; MAX_SERVOS],
+    load: [u16; MAX_SERVOS],
+    sim_time_ns: u64,
+    state_id: u64,
+    stale: u8
+});
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -63,6 +63,32 @@ impl core::fmt::Debug for Reason {
     }
 }
 
+/// On the wire: the length (`u16`), then all [`REASON_CAPACITY`] bytes; a length past the
+/// capacity is refused.
+impl crate::wire::Wire for Reason {
+    const NAME: &'static str = "temper::Reason";
+    const FIELDS: &'static str = "len: u16; bytes: [u8; 118]; ";
+    fn put(&self, out: &mut Vec<u8>) {
+        out.extend_from_slice(&self.len.to_le_bytes());
+        out.extend_from_slice(&self.bytes);
+    }
+    fn take(input: &mut &[u8]) -> Result<Self, crate::wire::WireError> {
+        let len = u16::take(input)?;
+        if len as usize > REASON_CAPACITY {
+            return Err(crate::wire::WireError::Invalid {
+                type_name: Self::NAME,
+                problem: format!("length {len} past its capacity of {REASON_CAPACITY} bytes"),
+            });
+        }
+        let mut bytes = [0; REASON_CAPACITY];
+        bytes.copy_from_slice(crate::wire::split(input, REASON_CAPACITY, Self::NAME)?);
+        Ok(Reason { len, bytes })
+    }
+    fn json(&self) -> serde_json::Value {
+        serde_json::Value::String(self.as_str().into())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -36,6 +36,21 @@ pub struct Qos {
 }
 
 impl Qos {
+    /// The queue of a rig's recorder on a service of this QoS: deep enough for any burst of
+    /// the control loop between two of its polls, so it never makes a publisher overwrite a
+    /// sample it has not read. Every service allows it (its largest subscriber queue); the
+    /// actors' own queues stay at [`Qos::buffer`].
+    pub const RECORDER_BUFFER: usize = 64;
+
+    /// The largest subscriber queue a service of this QoS allows (see [`Qos::RECORDER_BUFFER`]).
+    pub const fn max_buffer(&self) -> usize {
+        if self.buffer > Self::RECORDER_BUFFER {
+            self.buffer
+        } else {
+            Self::RECORDER_BUFFER
+        }
+    }
+
     /// Request/reply traffic of the control loop: small queues, newest wins.
     pub const CONTROL_LOOP: Qos = Qos {
         buffer: 8,
@@ -62,8 +77,10 @@ pub trait Topic {
 pub trait ControlTopic {
     /// The message type.
     type Message: Serialize + DeserializeOwned + core::fmt::Debug;
-    /// Path below the deployment scope, e.g. `control/reports`.
+    /// Path below the scope, e.g. `control/reports`.
     const PATH: &'static str;
+    /// Deployment scope, unless a topic says otherwise.
+    const SCOPE: Scope = Scope::Deployment;
     /// Quality of service.
     const QOS: Qos;
     /// Largest encoded message in bytes.

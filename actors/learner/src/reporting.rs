@@ -1,12 +1,14 @@
 //! The learner's side of the control plane, shared by the coin and the graspability run:
 //! reports to the orchestrator, and the wait for its release after `Finished`.
 
+use std::cell::Cell;
 use std::time::{Duration, Instant};
 
 use anyhow::{anyhow, bail};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
-use temper_protocol::control::{Report, ReportTopic};
+use temper_protocol::control::{Report, ReportTopic, RigReport, RigReportTopic};
+use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ControlSender, RuntimeError};
 
 use crate::checkpoint::Checkpoint;
@@ -22,12 +24,41 @@ pub(crate) fn interrupted_or(e: RuntimeError) -> anyhow::Error {
     }
 }
 
-/// Sends `msg` to the orchestrator; a report nobody received is an error, never a silent drop.
-pub(crate) fn report(tx: &ControlSender<ReportTopic>, msg: &Report) -> anyhow::Result<()> {
-    let delivered = tx.send(msg).map_err(interrupted_or)?;
+/// Where a learner's reports go: to the orchestrator, and again on its rig for the rig's
+/// recorder (numbered, on a topic that never holds the learner up).
+pub(crate) struct Reports {
+    orchestrator: ControlSender<ReportTopic>,
+    rig: ControlSender<RigReportTopic>,
+    sent: Cell<u64>,
+}
+
+impl Reports {
+    /// Connects to the orchestrator's reports (waiting up to `connect`) and opens the rig's.
+    pub(crate) fn open(actor: &Actor, connect: Duration) -> Result<Self, RuntimeError> {
+        Ok(Self {
+            orchestrator: ControlSender::open(actor, Role::Connect(connect))?,
+            rig: ControlSender::open(actor, Role::Serve)?,
+            sent: Cell::new(0),
+        })
+    }
+}
+
+/// Sends `msg` to the orchestrator, then to the rig; a report the orchestrator did not
+/// receive is an error, never a silent drop (the rig's copy may have no reader).
+pub(crate) fn report(tx: &Reports, msg: &Report) -> anyhow::Result<()> {
+    let delivered = tx.orchestrator.send(msg).map_err(interrupted_or)?;
     if delivered == 0 {
         bail!("no orchestrator receives `control/reports` any more: the report was not delivered");
     }
+    let sent = tx.sent.get() + 1;
+    tx.sent.set(sent);
+    tx.rig
+        .send(&RigReport {
+            sent,
+            stamp_ns: temper_runtime::now_ns(),
+            report: msg.clone(),
+        })
+        .map_err(interrupted_or)?;
     Ok(())
 }
 
@@ -35,7 +66,7 @@ pub(crate) fn report(tx: &ControlSender<ReportTopic>, msg: &Report) -> anyhow::R
 /// then reports the record: a record is never reported before the state that follows it is
 /// saved, so the next lease can always go on from the last record the orchestrator has.
 pub(crate) fn checkpoint_and_report<S: Serialize>(
-    tx: &ControlSender<ReportTopic>,
+    tx: &Reports,
     terms: &LeaseTerms,
     run_id: &str,
     records: u32,
@@ -76,7 +107,7 @@ pub(crate) fn restore<S: DeserializeOwned>(
 /// for the release, like a finished run.
 pub(crate) fn yield_lease(
     actor: &Actor,
-    tx: &ControlSender<ReportTopic>,
+    tx: &Reports,
     run_id: &str,
     records: u32,
 ) -> anyhow::Result<()> {

@@ -22,6 +22,7 @@ use temper_protocol::header::Message;
 use temper_protocol::topic::{DEPLOYMENT_SCOPE, parse_service_name, service_name};
 use temper_protocol::{Qos, Scope, Topic};
 
+use crate::send_count::SendCount;
 use crate::{Actor, RuntimeError, now_ns};
 
 /// How long a receive may spin before it blocks on the listener.
@@ -66,7 +67,7 @@ pub(crate) fn full_name(actor: &Actor, scope: Scope, path: &str) -> String {
     service_name(actor.protocol_version(), scope_id, path)
 }
 
-fn iox_name(name: &str) -> Result<ServiceName, RuntimeError> {
+pub(crate) fn iox_name(name: &str) -> Result<ServiceName, RuntimeError> {
     ServiceName::new(name).map_err(|e| RuntimeError::ipc(format!("service name `{name}`"), e))
 }
 
@@ -123,13 +124,14 @@ fn other_version_serving(
     Ok(found)
 }
 
-type PubSubBuilder<P> = iceoryx2::service::builder::publish_subscribe::Builder<P, (), Ipc>;
+pub(crate) type PubSubBuilder<P> =
+    iceoryx2::service::builder::publish_subscribe::Builder<P, (), Ipc>;
 
-fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
+pub(crate) fn configure<P: core::fmt::Debug + IceoryxSend + ?Sized>(
     b: PubSubBuilder<P>,
     qos: Qos,
 ) -> PubSubBuilder<P> {
-    b.subscriber_max_buffer_size(qos.buffer)
+    b.subscriber_max_buffer_size(qos.max_buffer())
         .history_size(qos.history)
         .max_publishers(qos.max_publishers)
         .max_subscribers(qos.max_subscribers)
@@ -295,6 +297,7 @@ pub struct Sender<T: Topic> {
     service: PortFactory<Ipc, T::Payload, ()>,
     publisher: Publisher<Ipc, T::Payload, ()>,
     notifier: Notifier<Ipc>,
+    count: SendCount,
 }
 
 impl<T: Topic> Sender<T> {
@@ -308,6 +311,7 @@ impl<T: Topic> Sender<T> {
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
         let notifier = open_notifier(actor, &name, T::QOS)?;
         Ok(Self {
+            count: SendCount::new(&name),
             name,
             service,
             publisher,
@@ -315,10 +319,12 @@ impl<T: Topic> Sender<T> {
         })
     }
 
-    /// Stamps the header's send time, writes `msg` into a loaned sample, sends and notifies.
-    /// Returns the number of receivers that got it.
+    /// Stamps the header's send time and count, writes `msg` into a loaned sample, sends and
+    /// notifies. Returns the number of receivers that got it.
     pub fn send(&self, mut msg: T::Payload) -> Result<usize, RuntimeError> {
-        msg.header_mut().stamp_ns = now_ns();
+        let h = msg.header_mut();
+        h.stamp_ns = now_ns();
+        h.sent = self.count.next();
         let sample = self
             .publisher
             .loan_uninit()

@@ -9,7 +9,7 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
-use temper_protocol::{ControlTopic, Scope, codec};
+use temper_protocol::{ControlTopic, codec};
 
 use crate::channel::{Ipc, Role, Wakeable, full_name, open_bytes, open_listener, open_notifier};
 use crate::{Actor, RuntimeError};
@@ -25,7 +25,7 @@ pub struct ControlSender<T: ControlTopic> {
 impl<T: ControlTopic> ControlSender<T> {
     /// Opens the sender of control topic `T`.
     pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
-        let name = full_name(actor, Scope::Deployment, T::PATH);
+        let name = full_name(actor, T::SCOPE, T::PATH);
         let service = open_bytes(actor, &name, T::QOS, role)?;
         let publisher = service
             .publisher_builder()
@@ -79,7 +79,7 @@ pub struct ControlReceiver<T: ControlTopic> {
 impl<T: ControlTopic> ControlReceiver<T> {
     /// Opens the receiver of control topic `T`.
     pub fn open(actor: &Actor, role: Role) -> Result<Self, RuntimeError> {
-        let name = full_name(actor, Scope::Deployment, T::PATH);
+        let name = full_name(actor, T::SCOPE, T::PATH);
         let service = open_bytes(actor, &name, T::QOS, role)?;
         let subscriber = service
             .subscriber_builder()

@@ -12,6 +12,7 @@ use iceoryx2::sample::Sample;
 use temper_protocol::frame::{FRAME_PATH, FrameHeader};
 
 use crate::channel::{Ipc, Role, Wakeable, block_on, open_listener, open_notifier};
+use crate::send_count::SendCount;
 use crate::{Actor, RuntimeError, now_ns};
 
 /// One point of an organized cloud.
@@ -33,6 +34,7 @@ pub struct FrameSender {
     _service: FrameService,
     publisher: Publisher<Ipc, [Point], FrameHeader>,
     notifier: Notifier<Ipc>,
+    count: SendCount,
 }
 
 impl FrameSender {
@@ -47,6 +49,7 @@ impl FrameSender {
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
         let notifier = open_notifier(actor, &name, QOS)?;
         Ok(Self {
+            count: SendCount::new(&name),
             name,
             _service: service,
             publisher,
@@ -63,6 +66,7 @@ impl FrameSender {
     ) -> Result<usize, RuntimeError> {
         let n = header.width as usize * header.height as usize;
         header.header.stamp_ns = now_ns();
+        header.header.sent = self.count.next();
         let mut sample = self
             .publisher
             .loan_slice_uninit(n)

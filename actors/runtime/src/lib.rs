@@ -23,8 +23,10 @@ pub mod error;
 pub mod frame_channel;
 pub mod logging;
 pub mod placement;
+pub mod send_count;
 pub mod shutdown;
 pub mod slice_channel;
+pub mod tap;
 
 pub use actor::{Actor, ActorArgs, Flow};
 pub use channel::{Receiver, Sender, SpinBudget};

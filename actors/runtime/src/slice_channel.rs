@@ -20,6 +20,7 @@ use crate::channel::{
     Ipc, Role, Wakeable, connect_if_client, full_name, open_listener, open_notifier,
 };
 use crate::frame_channel::Point;
+use crate::send_count::SendCount;
 use crate::{Actor, RuntimeError, now_ns};
 
 /// The rig path of perception's edge clouds: per frame, the edge clouds H of the percept's
@@ -47,6 +48,12 @@ impl SliceHeader for FrameHeader {
 
 pub(crate) type SliceService<H> = PortFactory<Ipc, [Point], H>;
 
+/// A recorder's queue of slices: room for the clouds of a few trial steps, so a recorder
+/// that the scheduler keeps off the CPU for a while (every core busy with the rig's control
+/// loop) still reads every one. Each publisher's shared memory holds this many slices per
+/// reader (and two borrowed ones): at 320×240, 29 MB for a frame service.
+pub(crate) const RECORDER_SLICES: usize = 8;
+
 /// One publisher, a few readers, no history, the newest sample wins.
 pub(crate) const QOS: temper_protocol::Qos = temper_protocol::Qos {
     buffer: 1,
@@ -56,6 +63,25 @@ pub(crate) const QOS: temper_protocol::Qos = temper_protocol::Qos {
     safe_overflow: true,
 };
 
+pub(crate) type SliceBuilder<H> =
+    iceoryx2::service::builder::publish_subscribe::Builder<[Point], H, Ipc>;
+
+/// The slice service `iox` with the settings every opener uses.
+pub(crate) fn slice_builder<H: SliceHeader>(actor: &Actor, iox: &ServiceName) -> SliceBuilder<H> {
+    actor
+        .node()
+        .service_builder(iox)
+        .publish_subscribe::<[Point]>()
+        .user_header::<H>()
+        .subscriber_max_buffer_size(RECORDER_SLICES)
+        .subscriber_max_borrowed_samples(2)
+        .history_size(QOS.history)
+        .max_publishers(QOS.max_publishers)
+        .max_subscribers(QOS.max_subscribers)
+        .max_nodes(QOS.max_publishers + QOS.max_subscribers)
+        .enable_safe_overflow(QOS.safe_overflow)
+}
+
 pub(crate) fn open_slices<H: SliceHeader>(
     actor: &Actor,
     path: &str,
@@ -63,22 +89,9 @@ pub(crate) fn open_slices<H: SliceHeader>(
 ) -> Result<(String, SliceService<H>), RuntimeError> {
     let name = full_name(actor, Scope::Rig, path);
     let iox = connect_if_client(actor, &name, role)?;
-    let service = crate::channel::retry_transient(|| {
-        actor
-            .node()
-            .service_builder(&iox)
-            .publish_subscribe::<[Point]>()
-            .user_header::<H>()
-            .subscriber_max_buffer_size(QOS.buffer)
-            .subscriber_max_borrowed_samples(2)
-            .history_size(QOS.history)
-            .max_publishers(QOS.max_publishers)
-            .max_subscribers(QOS.max_subscribers)
-            .max_nodes(QOS.max_publishers + QOS.max_subscribers)
-            .enable_safe_overflow(QOS.safe_overflow)
-            .open_or_create()
-    })
-    .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
+    let service =
+        crate::channel::retry_transient(|| slice_builder::<H>(actor, &iox).open_or_create())
+            .map_err(|e| RuntimeError::ipc(format!("opening `{name}`"), e))?;
     Ok((name, service))
 }
 
@@ -88,6 +101,7 @@ pub struct SliceSender<H: SliceHeader> {
     _service: SliceService<H>,
     publisher: Publisher<Ipc, [Point], H>,
     notifier: Notifier<Ipc>,
+    count: SendCount,
 }
 
 impl<H: SliceHeader> SliceSender<H> {
@@ -103,6 +117,7 @@ impl<H: SliceHeader> SliceSender<H> {
             .map_err(|e| RuntimeError::ipc(format!("publisher on `{name}`"), e))?;
         let notifier = open_notifier(actor, &name, QOS)?;
         Ok(Self {
+            count: SendCount::new(&name),
             name,
             _service: service,
             publisher,
@@ -118,7 +133,9 @@ impl<H: SliceHeader> SliceSender<H> {
         n: usize,
         point: impl FnMut(usize) -> Point,
     ) -> Result<usize, RuntimeError> {
-        header.header_mut().stamp_ns = now_ns();
+        let h = header.header_mut();
+        h.stamp_ns = now_ns();
+        h.sent = self.count.next();
         let mut sample = self
             .publisher
             .loan_slice_uninit(n)
@@ -141,7 +158,7 @@ impl<H: SliceHeader> SliceSender<H> {
 }
 
 /// A received slice, borrowed in place from shared memory until dropped.
-pub struct Slice<H: SliceHeader>(Sample<Ipc, [Point], H>);
+pub struct Slice<H: SliceHeader>(pub(crate) Sample<Ipc, [Point], H>);
 
 impl<H: SliceHeader> Slice<H> {
     /// The user header.

@@ -632,7 +632,7 @@ pub fn run_of(report: &Report) -> Option<&str> {
         | Report::Finished { run_id, .. }
         | Report::Yielded { run_id, .. }
         | Report::Started { run_id, .. } => Some(run_id),
-        Report::SelfTest { .. } => None,
+        Report::SelfTest { .. } | Report::RecordingStopped { .. } => None,
     }
 }
 

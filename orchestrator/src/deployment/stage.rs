@@ -143,6 +143,11 @@ pub(crate) fn rig_actors(
             (ActorKind::Presenter, serde_json::to_string(&presenter)?),
         );
     }
+    // The recorder last: it taps the services the others serve.
+    if let Some(record) = &exp.record {
+        let cfg = record.recorder(rig.id(), out)?;
+        actors.push((ActorKind::Recorder, serde_json::to_string(&cfg)?));
+    }
     Ok(actors)
 }
 

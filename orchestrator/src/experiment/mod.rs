@@ -18,6 +18,7 @@ mod error;
 pub mod graspability;
 pub mod leases;
 pub mod real_rig;
+pub mod record;
 pub mod rig;
 pub mod supervision;
 pub mod timeouts;
@@ -89,6 +90,9 @@ pub struct Experiment {
     /// everything runs on this host, and no agent or zenoh session is involved).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub cluster: Option<temper_cluster::ClusterSettings>,
+    /// Record every message between each rig's actors (absent: nothing is recorded).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub record: Option<record::RecordSettings>,
 }
 
 /// The experiment kinds.

@@ -55,6 +55,15 @@ impl Experiment {
         if let Some(c) = &self.cluster {
             c.validate().map_err(|e| Invalid::File(e.to_string()))?;
         }
+        if let Some(r) = &self.record {
+            r.validate()?;
+            if self.cluster.is_some() {
+                return Err(Invalid::section(
+                    "record",
+                    "recording is not yet built for rigs on agents' hosts: drop [record] or [cluster]",
+                ));
+            }
+        }
         self.supervision.validate()
     }
 

@@ -158,6 +158,13 @@ pub enum Event {
         /// What was checked, or what failed.
         detail: String,
     },
+    /// A rig's recording stopped (a write failed, a full disk); the experiment went on.
+    RecordingStopped {
+        /// The rig.
+        rig: String,
+        /// Why.
+        reason: String,
+    },
     /// A rig failed too often and takes no more runs.
     RigQuarantined {
         /// The rig.

@@ -13,7 +13,42 @@ use crate::record::runs;
 pub fn status(dir: &Path) -> anyhow::Result<String> {
     let exp = Experiment::load(&dir.join("experiment.toml"))?;
     let events = journal::read(&dir.join(JOURNAL_FILE))?;
-    Ok(describe(&exp, &events))
+    let mut out = describe(&exp, &events);
+    out.push_str(&recordings(dir));
+    Ok(out)
+}
+
+/// One line per rig with recordings: its runs recorded and their size on disk.
+fn recordings(dir: &Path) -> String {
+    let mut out = String::new();
+    let root = dir.join(crate::experiment::record::RECORDINGS_DIR);
+    let Ok(rigs) = std::fs::read_dir(&root) else {
+        return out;
+    };
+    let mut lines: Vec<(String, usize, u64)> = rigs
+        .flatten()
+        .map(|rig| {
+            let files: Vec<u64> = std::fs::read_dir(rig.path())
+                .into_iter()
+                .flatten()
+                .flatten()
+                .filter(|f| f.path().extension().is_some_and(|e| e == "mcap"))
+                .filter_map(|f| f.metadata().ok().map(|m| m.len()))
+                .collect();
+            let name = rig.file_name().to_string_lossy().into_owned();
+            (name, files.len(), files.iter().sum())
+        })
+        .collect();
+    lines.sort();
+    for (rig, runs, bytes) in lines {
+        let _ = writeln!(
+            out,
+            "recording {rig}: {runs} run(s), {:.1} MiB in {}",
+            bytes as f64 / (1024.0 * 1024.0),
+            root.join(&rig).display()
+        );
+    }
+    out
 }
 
 /// The status of `exp` given its journal.
@@ -33,8 +68,12 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
     // A lab of several hosts: each host's state and the rigs its leases ran on.
     let mut hosts: BTreeMap<String, (String, std::collections::BTreeSet<String>)> = BTreeMap::new();
     let (mut refused, mut fenced) = (0usize, 0usize);
+    let mut recording_stopped: BTreeMap<String, String> = BTreeMap::new();
     for ev in events {
         match ev {
+            Event::RecordingStopped { rig, reason } => {
+                recording_stopped.insert(rig.clone(), reason.clone());
+            }
             Event::HostJoined {
                 host,
                 cpus,
@@ -177,6 +216,9 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
             "host {host}: {now}; rigs leased there: {}",
             rigs.join(", ")
         );
+    }
+    for (rig, why) in &recording_stopped {
+        let _ = writeln!(out, "recording of rig {rig} stopped: {why}");
     }
     if refused + fenced > 0 {
         let _ = writeln!(

@@ -229,6 +229,11 @@ impl Supervisor<'_> {
                 passed,
                 detail,
             }) => return self.self_test_reported(&instance, passed, detail),
+            Inbound::Report(Report::RecordingStopped { rig, reason }) => {
+                tracing::error!("the recording of rig {rig} stopped: {reason}");
+                self.journal
+                    .append(&Event::RecordingStopped { rig, reason })?;
+            }
             Inbound::Heartbeat(hb) => self.procs.heartbeat(hb.pid),
             Inbound::Malformed(why) => tracing::warn!("malformed control message: {why}"),
             Inbound::Remote {

@@ -49,6 +49,7 @@ mod tests {
             seq: 9,
             stamp_ns: 123,
             trace_id: 77,
+            sent: 1,
         };
         let coin = Reading::Coin {
             x_mm: 10.0,

@@ -3,15 +3,13 @@
 
 use anyhow::{Context, bail};
 use temper_coin::{CoinLearner, CoinState};
-use temper_protocol::control::{ActorKind, Phase, Report, ReportTopic};
-use temper_runtime::ControlSender;
-use temper_runtime::channel::Role;
+use temper_protocol::control::{ActorKind, Phase, Report};
 use temper_runtime::{Actor, ActorArgs};
 
 use super::config::CoinLearnerConfig;
 use super::process_rig::ProcessRig;
 use crate::reporting::{
-    checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+    Reports, checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
 };
 use crate::rig_error::RigError;
 
@@ -60,8 +58,7 @@ pub(crate) fn run(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result
     // The rig first: a learner of another protocol version must fail here, naming both
     // versions, before it touches the orchestrator's services.
     let mut rig = ProcessRig::connect(&actor, timing).map_err(interrupted_or)?;
-    let reports = ControlSender::<ReportTopic>::open(&actor, Role::Connect(timing.connect))
-        .map_err(interrupted_or)?;
+    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
     tracing::info!(run = %config.run_id, rig = actor.rig(), from = sent, "coin learner connected");
 
     report(

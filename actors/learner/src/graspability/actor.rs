@@ -2,12 +2,11 @@
 //! trials until a verdict, report each to the orchestrator.
 
 use anyhow::{Context, bail};
-use temper_protocol::control::{ActorKind, Report, ReportTopic};
-use temper_runtime::channel::Role;
-use temper_runtime::{Actor, ActorArgs, ControlSender};
+use temper_protocol::control::{ActorKind, Report};
+use temper_runtime::{Actor, ActorArgs};
 
 use crate::reporting::{
-    checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+    Reports, checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
 };
 use temper_graspability::{GraspabilityLearner, TrialError, TrialRig, Verdict};
 
@@ -44,8 +43,7 @@ pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Resul
     // versions, before it touches the orchestrator's services.
     let mut rig = ProcessTrialRig::connect(&actor, timing, config.object, config.on_table_max_m)
         .map_err(interrupted_or)?;
-    let reports = ControlSender::<ReportTopic>::open(&actor, Role::Connect(timing.connect))
-        .map_err(interrupted_or)?;
+    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
     let n = match rig.load_pairs(config.pair_source, config.planning_seed()) {
         Ok(n) => n,
         Err(PairsError::Interrupted) => bail!("interrupted"),
@@ -118,7 +116,7 @@ fn run_trials(
     config: &GraspabilityConfig,
     learner: &mut GraspabilityLearner,
     rig: &mut ProcessTrialRig<'_>,
-    reports: &ControlSender<ReportTopic>,
+    reports: &Reports,
 ) -> anyhow::Result<Option<Verdict>> {
     let mut lease = config.lease.start();
     loop {

@@ -6,12 +6,11 @@ use temper_coin::CoinRig;
 use temper_graspability::GraspAction;
 use temper_protocol::Header;
 use temper_protocol::arm::ArmMotion;
-use temper_protocol::control::{ActorKind, Report, ReportTopic};
+use temper_protocol::control::{ActorKind, Report};
 use temper_protocol::gripper::GripperOp;
 use temper_protocol::s0_trial::S0Step;
 use temper_protocol::s0_world::ObjectKind;
-use temper_runtime::channel::Role;
-use temper_runtime::{Actor, ActorArgs, ControlSender};
+use temper_runtime::{Actor, ActorArgs};
 
 use super::checks::{
     self, CheckFailed, SELF_TEST_TRACE, UNREACHABLE, UNREACHABLE_MM, coin_passed, s0_passed,
@@ -21,7 +20,7 @@ use crate::coin::ProcessRig;
 use crate::graspability::trial::echoes;
 use crate::graspability::{PairSourceSetting, ProcessTrialRig, TrialPorts};
 use crate::link::Timing;
-use crate::reporting::{interrupted_or, report, wait_for_release};
+use crate::reporting::{Reports, interrupted_or, report, wait_for_release};
 use crate::rig_error::RigError;
 
 /// The S0 checks on a rig presenting `object`, whose grasp planning gave `pair` for it: the
@@ -101,8 +100,7 @@ pub(crate) fn run(args: &ActorArgs, config: SelfTestConfig) -> anyhow::Result<()
     if actor.shutdown_requested() {
         anyhow::bail!("interrupted");
     }
-    let reports = ControlSender::<ReportTopic>::open(&actor, Role::Connect(timing.connect))
-        .map_err(interrupted_or)?;
+    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
     let (passed, detail) = match &result {
         Ok(what) => (true, report_detail(what.clone())),
         Err(why) => (false, report_detail(why.to_string())),

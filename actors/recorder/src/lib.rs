@@ -1,0 +1,144 @@
+//! temper-recorder: a rig's recorder, an actor process of its own.
+//!
+//! It taps every service of its rig (`temper_runtime::tap`: read-only subscriptions that
+//! never change how the rig behaves), copies each sample out of shared memory with its header,
+//! and hands it to a writer thread, which sorts the messages into one MCAP file per learning
+//! run (`<out>/recordings/<rig>/<run>.mcap`, see [`record`]). The copy is all the tapping
+//! thread does, so the recorder keeps up with the loop; a sample it still missed shows as a
+//! gap in its publisher's count and is counted as lost, never silently missing.
+//!
+//! A write that fails (a full disk) stops the recording: the recorder reports why to the
+//! orchestrator, which journals it, and goes on heartbeating; the experiment goes on.
+//!
+//! `docs/recording.md` describes the channels and how a replay uses them.
+
+#![warn(missing_docs)]
+
+pub mod config;
+pub mod record;
+pub mod topics;
+
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
+
+use temper_protocol::control::{ActorKind, Report, ReportTopic};
+use temper_runtime::channel::Role;
+use temper_runtime::{Actor, ActorArgs, ControlSender};
+
+pub use config::RecorderConfig;
+use record::Recording;
+use topics::Captured;
+
+/// How often the recorder looks for services it has not tapped yet.
+const ATTACH_EVERY: Duration = Duration::from_millis(20);
+/// The pause of an idle poll: well below the time a tap's queue takes to fill.
+const IDLE: Duration = Duration::from_micros(500);
+/// How often the files are flushed (a chunk ends, the counts are written).
+const FLUSH_EVERY: Duration = Duration::from_secs(1);
+/// Batches queued for the writer before the tapping thread waits for it.
+const QUEUED_BATCHES: usize = 4096;
+
+/// Runs the recorder of one rig until shutdown.
+pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
+    let cfg: RecorderConfig = args.parse_config()?;
+    cfg.validate()?;
+    let actor = Actor::start(ActorKind::Recorder, args)?;
+    let mut sources = topics::sources(&actor, |p| cfg.keeps_topic(p))?;
+    let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
+    let rig = actor.rig().to_string();
+    let writer = std::thread::Builder::new()
+        .name("recorder-writer".into())
+        .spawn(move || write_all(Recording::new(&rig, cfg), rx))?;
+    let mut attached = vec![false; sources.len()];
+    let mut looked = Instant::now() - ATTACH_EVERY;
+    let mut writing = true;
+    loop {
+        let last = actor.shutdown_requested();
+        if looked.elapsed() >= ATTACH_EVERY {
+            looked = Instant::now();
+            for (s, a) in sources.iter_mut().zip(attached.iter_mut()) {
+                if !*a {
+                    *a = s.attach(&actor)?;
+                }
+            }
+        }
+        let mut batch = Vec::new();
+        for s in &mut sources {
+            s.drain(&mut batch)?;
+        }
+        if !batch.is_empty() && writing {
+            // In send order, so a run's `Started` comes before its first request.
+            batch.sort_by_key(|c| c.stamp_ns);
+            writing = tx.send(batch).is_ok();
+            if !writing {
+                stopped(&actor, &writer_error(writer)?);
+                return idle_until_shutdown(&actor);
+            }
+        } else if !last {
+            actor.heartbeat();
+            std::thread::sleep(IDLE);
+        }
+        if last {
+            break;
+        }
+    }
+    drop(tx);
+    match writer.join() {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => {
+            stopped(&actor, &e);
+            Ok(())
+        }
+        Err(_) => anyhow::bail!("the recorder's writer thread panicked"),
+    }
+}
+
+/// The writer thread: takes batches until the tapping thread hangs up, flushing once a
+/// second; finishes every file. Returns the first write error, which ends it.
+fn write_all(mut rec: Recording, rx: mpsc::Receiver<Vec<Captured>>) -> Result<(), String> {
+    let mut flushed = Instant::now();
+    loop {
+        match rx.recv_timeout(FLUSH_EVERY) {
+            Ok(batch) => rec.take(batch).map_err(|e| e.to_string())?,
+            Err(mpsc::RecvTimeoutError::Timeout) => {}
+            Err(mpsc::RecvTimeoutError::Disconnected) => break,
+        }
+        if flushed.elapsed() >= FLUSH_EVERY {
+            flushed = Instant::now();
+            rec.flush().map_err(|e| e.to_string())?;
+        }
+    }
+    rec.finish().map_err(|e| e.to_string())
+}
+
+fn writer_error(writer: std::thread::JoinHandle<Result<(), String>>) -> anyhow::Result<String> {
+    match writer.join() {
+        Ok(Err(e)) => Ok(e),
+        Ok(Ok(())) => Ok("the writer ended early".into()),
+        Err(_) => anyhow::bail!("the recorder's writer thread panicked"),
+    }
+}
+
+/// Says why the recording stopped: in the log, and to the orchestrator, which journals it.
+fn stopped(actor: &Actor, why: &str) {
+    tracing::error!(rig = actor.rig(), "recording stopped: {why}");
+    let report = Report::RecordingStopped {
+        rig: actor.rig().to_string(),
+        reason: why.to_string(),
+    };
+    let sent = ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
+        .and_then(|tx| tx.send(&report));
+    if let Err(e) = sent {
+        tracing::error!("the orchestrator was not told that the recording stopped: {e}");
+    }
+}
+
+/// After a stopped recording: the rig's other actors go on, and so does the recorder's
+/// heartbeat, until shutdown.
+fn idle_until_shutdown(actor: &Actor) -> anyhow::Result<()> {
+    while !actor.shutdown_requested() {
+        actor.heartbeat();
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    Ok(())
+}

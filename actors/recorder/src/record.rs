@@ -1,0 +1,368 @@
+//! The writing side of the recorder: which run a message belongs to, gaps in each publisher's
+//! count, and one MCAP file per run with exact-bytes and viewable channels.
+//!
+//! A run begins on this rig with its learner's `Started` report and ends with `Finished` or
+//! `Yielded`; a run that comes back (a later lease) goes on in the same file. Traffic outside
+//! a run (the rig's self-tests) is not recorded. With a trial filter, a trial's messages are
+//! held until its record says which trial it was.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::{Path, PathBuf};
+
+use serde_json::{Value, json};
+use temper_protocol::Topic as _;
+use temper_protocol::control::Report;
+use temper_recording::{ChannelId, ChannelKind, FoxgloveSchema, RecordingError, Writer, foxglove};
+
+use crate::config::RecorderConfig;
+use crate::topics::{Captured, REPORTS_PATH, View};
+
+/// A JSON schema that admits any object (Foxglove plots any numeric field of it).
+const ANY_OBJECT: &str = r#"{"type":"object"}"#;
+
+/// The topic of the recorder's own counts, written at every flush.
+pub const STATS_TOPIC: &str = "recorder/stats";
+
+/// The metadata record of a finished recording's counts.
+pub const COUNTS_METADATA: &str = "temper.recorder";
+
+/// The file of `run` in the rig's recordings folder.
+pub fn run_file(dir: &Path, run_id: &str) -> PathBuf {
+    dir.join(format!("{run_id}.mcap"))
+}
+
+struct RunFile {
+    writer: Writer,
+    channels: HashMap<String, ChannelId>,
+    seq: HashMap<&'static str, u32>,
+    recorded: BTreeMap<&'static str, u64>,
+    lost: BTreeMap<&'static str, u64>,
+}
+
+impl RunFile {
+    fn channel(&mut self, topic: &str, kind: ChannelKind<'_>) -> Result<ChannelId, RecordingError> {
+        if let Some(&id) = self.channels.get(topic) {
+            return Ok(id);
+        }
+        let id = self.writer.channel(topic, kind)?;
+        self.channels.insert(topic.to_string(), id);
+        Ok(id)
+    }
+
+    fn put(
+        &mut self,
+        topic: &str,
+        kind: ChannelKind<'_>,
+        seq: u32,
+        c: &Captured,
+        data: &[u8],
+    ) -> Result<(), RecordingError> {
+        let id = self.channel(topic, kind)?;
+        self.writer.write(id, seq, c.read_ns, c.stamp_ns, data)
+    }
+
+    /// Writes `c`: its exact bytes, then its views. `gap`: samples of its publisher missed
+    /// just before it (the channel's sequence skips them too).
+    fn write(&mut self, c: &Captured, gap: u64) -> Result<(), RecordingError> {
+        let seq = self.seq.entry(c.path).or_insert(0);
+        *seq = seq.wrapping_add(1 + gap as u32);
+        let seq = *seq;
+        *self.recorded.entry(c.path).or_default() += 1;
+        if gap > 0 {
+            *self.lost.entry(c.path).or_default() += gap;
+        }
+        let raw_topic = format!("{}{}", temper_recording::RAW_PREFIX, c.path);
+        let raw = ChannelKind::Raw {
+            type_name: c.type_name,
+            fields: c.fields,
+        };
+        self.put(&raw_topic, raw, seq, c, &c.raw)?;
+        match &c.view {
+            View::Fields(json_of) => {
+                let value = json_of(&c.raw).unwrap_or(Value::Null);
+                // Its own schema name: the exact bytes' schema has the type's name.
+                let schema_name = format!("{}.json", c.type_name);
+                let kind = ChannelKind::Json {
+                    schema_name: &schema_name,
+                    json_schema: ANY_OBJECT,
+                };
+                self.put(c.path, kind, seq, c, &to_json(&value))?;
+                if let Some(pose) = tool_pose(c.path, &value) {
+                    let data = foxglove::pose_in_frame(c.stamp_ns, "world", pose);
+                    let kind = ChannelKind::Foxglove(FoxgloveSchema::PoseInFrame);
+                    self.put("arm/tool_pose", kind, seq, c, &data)?;
+                }
+            }
+            View::Depth { header, depth_m } => {
+                let data =
+                    foxglove::raw_image(c.stamp_ns, "camera", header.width, header.height, depth_m);
+                let kind = ChannelKind::Foxglove(FoxgloveSchema::RawImage);
+                self.put(c.path, kind, seq, c, &data)?;
+                let data =
+                    foxglove::frame_transform(c.stamp_ns, "world", "camera", header.camera_pose);
+                let kind = ChannelKind::Foxglove(FoxgloveSchema::FrameTransform);
+                self.put("tf/camera", kind, seq, c, &data)?;
+            }
+            View::Cloud(points) => {
+                let identity = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+                let data = foxglove::point_cloud(c.stamp_ns, "table", identity, points);
+                let kind = ChannelKind::Foxglove(FoxgloveSchema::PointCloud);
+                self.put(c.path, kind, seq, c, &data)?;
+            }
+            View::Report(_, value) => {
+                let kind = ChannelKind::Json {
+                    schema_name: "temper::Report",
+                    json_schema: ANY_OBJECT,
+                };
+                self.put(c.path, kind, seq, c, &to_json(value))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn counts(&self) -> Value {
+        json!({ "recorded": self.recorded, "lost": self.lost })
+    }
+
+    fn flush(&mut self, now_ns: u64) -> Result<(), RecordingError> {
+        let kind = ChannelKind::Json {
+            schema_name: "temper::RecorderStats",
+            json_schema: ANY_OBJECT,
+        };
+        let id = self.channel(STATS_TOPIC, kind)?;
+        let data = to_json(&self.counts());
+        self.writer.write(id, 0, now_ns, now_ns, &data)?;
+        self.writer.flush()
+    }
+
+    fn finish(mut self) -> Result<(), RecordingError> {
+        let mut map = BTreeMap::new();
+        for (k, v) in &self.recorded {
+            map.insert(format!("recorded.{k}"), v.to_string());
+        }
+        for (k, v) in &self.lost {
+            map.insert(format!("lost.{k}"), v.to_string());
+        }
+        self.writer.metadata(COUNTS_METADATA, &map)?;
+        self.writer.finish()
+    }
+}
+
+fn to_json(v: &Value) -> Vec<u8> {
+    serde_json::to_vec(v).unwrap_or_default()
+}
+
+/// The tool pose of an S0 arm status, for a `foxglove.PoseInFrame` channel.
+fn tool_pose(path: &str, value: &Value) -> Option<[f64; 7]> {
+    if path != temper_protocol::s0_trial::S0ArmStatusTopic::PATH {
+        return None;
+    }
+    let a = value.get("tool_pose")?.as_array()?;
+    let mut pose = [0.0; 7];
+    for (p, v) in pose.iter_mut().zip(a) {
+        *p = v.as_f64()?;
+    }
+    (a.len() == 7).then_some(pose)
+}
+
+/// The run a rig is serving, as its learner's reports tell.
+struct Current {
+    run_id: String,
+    /// The send time of its `Started`.
+    since_ns: u64,
+    /// Messages of a trial not yet known (with a trial filter).
+    held: Vec<(Captured, u64)>,
+}
+
+/// The recorder's state between batches.
+pub struct Recording {
+    cfg: RecorderConfig,
+    rig: String,
+    files: BTreeMap<String, RunFile>,
+    current: Option<Current>,
+    /// The run that ended last, and the send time of its end: a message sent before that end
+    /// but read after it (the recorder reads its taps one after the other) is still its.
+    ended: Option<(String, u64)>,
+    last_sent: HashMap<(&'static str, u128), u64>,
+}
+
+impl Recording {
+    /// A recording of `rig` as `cfg` says; no file is created before a run begins.
+    pub fn new(rig: &str, cfg: RecorderConfig) -> Self {
+        Self {
+            cfg,
+            rig: rig.into(),
+            files: BTreeMap::new(),
+            current: None,
+            ended: None,
+            last_sent: HashMap::new(),
+        }
+    }
+
+    /// The gap before `c` in its publisher's count (0 for a publisher's first sample).
+    fn gap(&mut self, c: &Captured) -> u64 {
+        let last = self.last_sent.insert((c.path, c.publisher), c.sent);
+        match last {
+            Some(l) if c.sent > l + 1 => c.sent - l - 1,
+            _ => 0,
+        }
+    }
+
+    /// Takes one batch of samples, in send order.
+    pub fn take(&mut self, batch: Vec<Captured>) -> Result<(), RecordingError> {
+        for c in batch {
+            let gap = self.gap(&c);
+            if c.path == REPORTS_PATH {
+                self.report(c, gap)?;
+            } else if self.cfg.keeps_topic(c.path) {
+                self.keep(c, gap)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn keep(&mut self, c: Captured, gap: u64) -> Result<(), RecordingError> {
+        let late = match (&self.current, &self.ended) {
+            (Some(cur), _) if c.stamp_ns >= cur.since_ns => None,
+            (_, Some((run_id, end))) if c.stamp_ns <= *end => Some(run_id.clone()),
+            _ => return Ok(()),
+        };
+        if let Some(run_id) = late {
+            // After its run's last record: part of no trial, so kept only without a filter.
+            if self.cfg.trials.is_none() {
+                self.file(&run_id)?.write(&c, gap)?;
+            }
+            return Ok(());
+        }
+        let Some(cur) = &mut self.current else {
+            return Ok(());
+        };
+        if self.cfg.trials.is_some() {
+            cur.held.push((c, gap));
+            return Ok(());
+        }
+        let run_id = cur.run_id.clone();
+        self.file(&run_id)?.write(&c, gap)
+    }
+
+    fn file(&mut self, run_id: &str) -> Result<&mut RunFile, RecordingError> {
+        if !self.files.contains_key(run_id) {
+            let path = run_file(&self.cfg.dir, run_id);
+            let mut meta = BTreeMap::new();
+            meta.insert("rig".to_string(), self.rig.clone());
+            meta.insert("run".to_string(), run_id.to_string());
+            meta.insert(
+                "protocol_version".to_string(),
+                temper_protocol::PROTOCOL_VERSION.to_string(),
+            );
+            meta.insert("clock".to_string(), "CLOCK_MONOTONIC, ns".to_string());
+            meta.insert(
+                "recorder".to_string(),
+                serde_json::to_string(&self.cfg).unwrap_or_default(),
+            );
+            let writer = Writer::create(&path, self.cfg.compression, self.cfg.chunk_bytes, &meta)?;
+            self.files.insert(
+                run_id.to_string(),
+                RunFile {
+                    writer,
+                    channels: HashMap::new(),
+                    seq: HashMap::new(),
+                    recorded: BTreeMap::new(),
+                    lost: BTreeMap::new(),
+                },
+            );
+        }
+        Ok(self.files.get_mut(run_id).expect("inserted above"))
+    }
+
+    fn report(&mut self, c: Captured, gap: u64) -> Result<(), RecordingError> {
+        let View::Report(report, _) = &c.view else {
+            return Ok(());
+        };
+        match report.as_ref() {
+            Some(Report::Started { run_id, .. }) => {
+                self.current = self.cfg.keeps_run(run_id).then(|| Current {
+                    run_id: run_id.clone(),
+                    since_ns: c.stamp_ns,
+                    held: Vec::new(),
+                });
+                self.write_report(c, gap)
+            }
+            Some(Report::Trial { record, .. }) => {
+                let n = record.trial;
+                self.record_done(c, gap, n)
+            }
+            Some(Report::Episode(e)) => {
+                let n = e.episode + 1;
+                self.record_done(c, gap, n)
+            }
+            Some(Report::Finished { .. } | Report::Yielded { .. }) => {
+                let end_ns = c.stamp_ns;
+                self.write_report(c, gap)?;
+                if let Some(cur) = self.current.take() {
+                    let now = temper_runtime::now_ns();
+                    self.file(&cur.run_id)?.flush(now)?;
+                    self.ended = Some((cur.run_id, end_ns));
+                }
+                Ok(())
+            }
+            _ => self.write_report(c, gap),
+        }
+    }
+
+    /// A record ended trial `n`: its held messages are written if the trial is kept.
+    fn record_done(&mut self, c: Captured, gap: u64, n: u32) -> Result<(), RecordingError> {
+        let keep = self.cfg.keeps_trial(n);
+        let Some(cur) = &mut self.current else {
+            return Ok(());
+        };
+        let held = std::mem::take(&mut cur.held);
+        let run_id = cur.run_id.clone();
+        if keep {
+            let file = self.file(&run_id)?;
+            for (m, g) in &held {
+                file.write(m, *g)?;
+            }
+            file.write(&c, gap)?;
+        }
+        Ok(())
+    }
+
+    fn write_report(&mut self, c: Captured, gap: u64) -> Result<(), RecordingError> {
+        let Some(cur) = &self.current else {
+            return Ok(());
+        };
+        let run_id = cur.run_id.clone();
+        self.file(&run_id)?.write(&c, gap)
+    }
+
+    /// Ends every file's chunk and writes the counts (once a second, so a crash loses little).
+    pub fn flush(&mut self) -> Result<(), RecordingError> {
+        let now = temper_runtime::now_ns();
+        for f in self.files.values_mut() {
+            f.flush(now)?;
+        }
+        Ok(())
+    }
+
+    /// Bytes written per run so far.
+    pub fn sizes(&self) -> BTreeMap<String, u64> {
+        self.files
+            .iter()
+            .map(|(k, f)| (k.clone(), f.writer.bytes_written()))
+            .collect()
+    }
+
+    /// Finishes every file (summary, index, counts); the first error is returned after all
+    /// were tried.
+    pub fn finish(self) -> Result<(), RecordingError> {
+        let mut first = Ok(());
+        for (_, f) in self.files {
+            let r = f.finish();
+            if first.is_ok() {
+                first = r;
+            }
+        }
+        first
+    }
+}
