@@ -85,6 +85,25 @@ pub(crate) enum Command {
         #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
         args: Vec<String>,
     },
+    /// Replay one actor from a recording: start it as a real process in a fresh domain, feed
+    /// it the recorded inputs in recorded order, compare each output with the recorded one.
+    /// Exit 0: byte-identical; 1: the first difference is printed; 2: no replay was made.
+    Replay {
+        /// The MCAP file.
+        file: PathBuf,
+        /// perception, grasp-planning, learner, gripper-driver or arm-driver.
+        #[arg(long, value_parser = parse_kind)]
+        actor: ActorKind,
+        /// 1 = the recorded pace, 2 = twice as fast, 0 = as fast as the actor answers.
+        #[arg(long, default_value_t = 0.0)]
+        rate: f64,
+        /// Replay again and again until Ctrl-C (a fresh actor each pass).
+        #[arg(long = "loop")]
+        repeat: bool,
+        /// The longest wait for one output, s.
+        #[arg(long, default_value_t = 30.0)]
+        timeout_s: f64,
+    },
     /// Look into a recording (`<out>/recordings/<rig>/<run>.mcap`).
     Record {
         #[command(subcommand)]

@@ -163,6 +163,42 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 }
             })
         }
+        Command::Replay {
+            file,
+            actor,
+            rate,
+            repeat,
+            timeout_s,
+        } => {
+            let timeout = temper_protocol::Seconds::new(timeout_s)
+                .map_err(|e| anyhow::anyhow!("--timeout-s: {e}"))?
+                .duration();
+            if !(rate >= 0.0 && rate.is_finite()) {
+                anyhow::bail!("--rate {rate}: must be 0 (as fast as it goes) or more");
+            }
+            let opts = temper_recorder::replay::ReplayOptions {
+                file,
+                actor,
+                rate,
+                repeat,
+                exe: std::env::current_exe()?,
+                timeout,
+            };
+            Ok(match temper_recorder::replay::replay(&opts) {
+                Ok(outcome @ temper_recorder::replay::Outcome::Identical { .. }) => {
+                    println!("temper replay {actor}: {outcome}");
+                    ExitCode::SUCCESS
+                }
+                Ok(outcome) => {
+                    println!("temper replay {actor}: {outcome}");
+                    ExitCode::from(1)
+                }
+                Err(e) => {
+                    eprintln!("temper replay {actor}: {e}");
+                    ExitCode::from(2)
+                }
+            })
+        }
         Command::Record {
             action: RecordAction::Info { file },
         } => {

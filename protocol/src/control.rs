@@ -230,6 +230,9 @@ pub struct RigReport {
     pub stamp_ns: u64,
     /// The report, as sent to the orchestrator.
     pub report: Report,
+    /// The learner's `--config` JSON, on its process's first report (a recording keeps it,
+    /// so a replay starts the learner as it ran).
+    pub config: Option<String>,
 }
 
 /// `rig/learner/reports`: every report of the rig's learner, again on its rig; newest wins,
@@ -246,5 +249,5 @@ impl ControlTopic for RigReportTopic {
         max_subscribers: 2,
         safe_overflow: true,
     };
-    const MAX_LEN: usize = 1040;
+    const MAX_LEN: usize = 16 * 1024;
 }

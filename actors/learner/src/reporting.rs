@@ -30,15 +30,22 @@ pub(crate) struct Reports {
     orchestrator: ControlSender<ReportTopic>,
     rig: ControlSender<RigReportTopic>,
     sent: Cell<u64>,
+    config: Option<String>,
 }
 
 impl Reports {
-    /// Connects to the orchestrator's reports (waiting up to `connect`) and opens the rig's.
-    pub(crate) fn open(actor: &Actor, connect: Duration) -> Result<Self, RuntimeError> {
+    /// Connects to the orchestrator's reports (waiting up to `connect`) and opens the rig's;
+    /// `config` (the learner's `--config`) goes with the first rig report.
+    pub(crate) fn open(
+        actor: &Actor,
+        connect: Duration,
+        config: Option<&str>,
+    ) -> Result<Self, RuntimeError> {
         Ok(Self {
             orchestrator: ControlSender::open(actor, Role::Connect(connect))?,
             rig: ControlSender::open(actor, Role::Serve)?,
             sent: Cell::new(0),
+            config: config.map(str::to_string),
         })
     }
 }
@@ -57,6 +64,7 @@ pub(crate) fn report(tx: &Reports, msg: &Report) -> anyhow::Result<()> {
             sent,
             stamp_ns: temper_runtime::now_ns(),
             report: msg.clone(),
+            config: if sent == 1 { tx.config.clone() } else { None },
         })
         .map_err(interrupted_or)?;
     Ok(())

@@ -24,6 +24,9 @@ pub struct RecorderConfig {
     pub compression: Compression,
     /// Chunk size before compression, bytes.
     pub chunk_bytes: u64,
+    /// The configuration of each of the rig's actors (by kind name, `--config` JSON), kept in
+    /// every recording so a replay starts the actor as it ran.
+    pub actors: std::collections::BTreeMap<String, String>,
 }
 
 impl Default for RecorderConfig {
@@ -35,6 +38,7 @@ impl Default for RecorderConfig {
             trials: None,
             compression: Compression::default(),
             chunk_bytes: 1 << 20,
+            actors: Default::default(),
         }
     }
 }

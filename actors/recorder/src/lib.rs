@@ -16,6 +16,7 @@
 
 pub mod config;
 pub mod record;
+pub mod replay;
 pub mod topics;
 
 use std::sync::mpsc;

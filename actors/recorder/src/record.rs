@@ -2,8 +2,9 @@
 //! count, and one MCAP file per run with exact-bytes and viewable channels.
 //!
 //! A run begins on this rig with its learner's `Started` report and ends with `Finished` or
-//! `Yielded`; a run that comes back (a later lease) goes on in the same file. Traffic outside
-//! a run (the rig's self-tests) is not recorded. With a trial filter, a trial's messages are
+//! `Yielded`; a run that comes back (a later lease) goes on in the same file. What its learner
+//! sent before `Started` (it fetches its grasp pairs first) is the run's too: everything since
+//! the rig's previous run or self-test ended. The self-tests' own traffic is not recorded. With a trial filter, a trial's messages are
 //! held until its record says which trial it was.
 
 use std::collections::{BTreeMap, HashMap};
@@ -26,6 +27,15 @@ pub const STATS_TOPIC: &str = "recorder/stats";
 /// The metadata record of a finished recording's counts.
 pub const COUNTS_METADATA: &str = "temper.recorder";
 
+/// The metadata record of the rig's actors' configurations (kind name → `--config` JSON).
+pub const ACTORS_METADATA: &str = "temper.actors";
+
+/// The metadata record of a run's learner: its `--config` JSON as its first lease here began.
+pub const LEARNER_METADATA: &str = "temper.learner";
+
+/// The most messages kept between two runs for the next one.
+const BETWEEN_RUNS: usize = 4096;
+
 /// The file of `run` in the rig's recordings folder.
 pub fn run_file(dir: &Path, run_id: &str) -> PathBuf {
     dir.join(format!("{run_id}.mcap"))
@@ -37,6 +47,8 @@ struct RunFile {
     seq: HashMap<&'static str, u32>,
     recorded: BTreeMap<&'static str, u64>,
     lost: BTreeMap<&'static str, u64>,
+    /// Its learner's configuration is in the file.
+    learner_known: bool,
 }
 
 impl RunFile {
@@ -168,8 +180,6 @@ fn tool_pose(path: &str, value: &Value) -> Option<[f64; 7]> {
 /// The run a rig is serving, as its learner's reports tell.
 struct Current {
     run_id: String,
-    /// The send time of its `Started`.
-    since_ns: u64,
     /// Messages of a trial not yet known (with a trial filter).
     held: Vec<(Captured, u64)>,
 }
@@ -183,6 +193,9 @@ pub struct Recording {
     /// The run that ended last, and the send time of its end: a message sent before that end
     /// but read after it (the recorder reads its taps one after the other) is still its.
     ended: Option<(String, u64)>,
+    /// Messages read outside any run since the last run or self-test ended (at most
+    /// [`BETWEEN_RUNS`], the newest): the next run's, when its `Started` comes.
+    between: Vec<(Captured, u64)>,
     last_sent: HashMap<(&'static str, u128), u64>,
 }
 
@@ -195,6 +208,7 @@ impl Recording {
             files: BTreeMap::new(),
             current: None,
             ended: None,
+            between: Vec::new(),
             last_sent: HashMap::new(),
         }
     }
@@ -222,27 +236,36 @@ impl Recording {
     }
 
     fn keep(&mut self, c: Captured, gap: u64) -> Result<(), RecordingError> {
-        let late = match (&self.current, &self.ended) {
-            (Some(cur), _) if c.stamp_ns >= cur.since_ns => None,
-            (_, Some((run_id, end))) if c.stamp_ns <= *end => Some(run_id.clone()),
-            _ => return Ok(()),
+        let ended_run = match &self.ended {
+            Some((run_id, end)) if c.stamp_ns <= *end => Some(run_id.clone()),
+            _ => None,
         };
-        if let Some(run_id) = late {
-            // After its run's last record: part of no trial, so kept only without a filter.
-            if self.cfg.trials.is_none() {
-                self.file(&run_id)?.write(&c, gap)?;
+        match (&mut self.current, ended_run) {
+            // Sent before the last run ended, read after: still that run's, after its last
+            // record, so part of no trial and kept only without a trial filter.
+            (_, Some(run_id)) => {
+                if self.cfg.trials.is_none() {
+                    self.file(&run_id)?.write(&c, gap)?;
+                }
+                Ok(())
             }
-            return Ok(());
+            (Some(cur), None) if self.cfg.trials.is_some() => {
+                cur.held.push((c, gap));
+                Ok(())
+            }
+            (Some(cur), None) => {
+                let run_id = cur.run_id.clone();
+                self.file(&run_id)?.write(&c, gap)
+            }
+            // Between runs: a learner's first requests come before its `Started`.
+            (None, None) => {
+                if self.between.len() == BETWEEN_RUNS {
+                    self.between.remove(0);
+                }
+                self.between.push((c, gap));
+                Ok(())
+            }
         }
-        let Some(cur) = &mut self.current else {
-            return Ok(());
-        };
-        if self.cfg.trials.is_some() {
-            cur.held.push((c, gap));
-            return Ok(());
-        }
-        let run_id = cur.run_id.clone();
-        self.file(&run_id)?.write(&c, gap)
     }
 
     fn file(&mut self, run_id: &str) -> Result<&mut RunFile, RecordingError> {
@@ -256,11 +279,15 @@ impl Recording {
                 temper_protocol::PROTOCOL_VERSION.to_string(),
             );
             meta.insert("clock".to_string(), "CLOCK_MONOTONIC, ns".to_string());
+            let mut filters = self.cfg.clone();
+            let actors = std::mem::take(&mut filters.actors);
             meta.insert(
                 "recorder".to_string(),
-                serde_json::to_string(&self.cfg).unwrap_or_default(),
+                serde_json::to_string(&filters).unwrap_or_default(),
             );
-            let writer = Writer::create(&path, self.cfg.compression, self.cfg.chunk_bytes, &meta)?;
+            let mut writer =
+                Writer::create(&path, self.cfg.compression, self.cfg.chunk_bytes, &meta)?;
+            writer.metadata(ACTORS_METADATA, &actors)?;
             self.files.insert(
                 run_id.to_string(),
                 RunFile {
@@ -269,6 +296,7 @@ impl Recording {
                     seq: HashMap::new(),
                     recorded: BTreeMap::new(),
                     lost: BTreeMap::new(),
+                    learner_known: false,
                 },
             );
         }
@@ -283,9 +311,21 @@ impl Recording {
             Some(Report::Started { run_id, .. }) => {
                 self.current = self.cfg.keeps_run(run_id).then(|| Current {
                     run_id: run_id.clone(),
-                    since_ns: c.stamp_ns,
                     held: Vec::new(),
                 });
+                // What the learner sent before it said so (its grasp pairs, say) is the run's.
+                for (m, g) in std::mem::take(&mut self.between) {
+                    self.keep(m, g)?;
+                }
+                if let (Some(config), true) = (&c.learner_config, self.current.is_some()) {
+                    let run_id = run_id.clone();
+                    let file = self.file(&run_id)?;
+                    if !file.learner_known {
+                        file.learner_known = true;
+                        let map = BTreeMap::from([("config".to_string(), config.clone())]);
+                        file.writer.metadata(LEARNER_METADATA, &map)?;
+                    }
+                }
                 self.write_report(c, gap)
             }
             Some(Report::Trial { record, .. }) => {
@@ -304,6 +344,11 @@ impl Recording {
                     self.file(&cur.run_id)?.flush(now)?;
                     self.ended = Some((cur.run_id, end_ns));
                 }
+                Ok(())
+            }
+            Some(Report::SelfTest { .. }) => {
+                // The self-test's traffic is no run's.
+                self.between.clear();
                 Ok(())
             }
             _ => self.write_report(c, gap),

@@ -96,6 +96,8 @@ pub struct Captured {
     pub raw: Vec<u8>,
     /// The viewable form.
     pub view: View,
+    /// A learner's `--config`, on the first report of its process.
+    pub learner_config: Option<String>,
 }
 
 /// A tapped service: attaches when ready, then yields its samples.
@@ -140,6 +142,7 @@ where
                 trace_id: h.trace_id,
                 raw: wire::to_bytes(&msg),
                 view: View::Fields(fields_json::<T::Payload>),
+                learner_config: None,
             });
         }
         Ok(())
@@ -203,6 +206,7 @@ impl Source for Slices {
                 trace_id: header.header.trace_id,
                 raw,
                 view,
+                learner_config: None,
             });
         }
         Ok(())
@@ -224,14 +228,19 @@ impl Source for Reports {
         while let Some((publisher, raw)) = self.tap.try_recv()? {
             let read_ns = temper_runtime::now_ns();
             // A report that does not decode is kept as bytes, with the problem as its view.
-            let (sent, stamp_ns, view) = match codec::decode::<RigReport>(&raw) {
+            let (sent, stamp_ns, view, learner_config) = match codec::decode::<RigReport>(&raw) {
                 Ok(r) => {
                     let json = serde_json::to_value(&r.report).unwrap_or_default();
-                    (r.sent, r.stamp_ns, View::Report(Some(r.report), json))
+                    (
+                        r.sent,
+                        r.stamp_ns,
+                        View::Report(Some(r.report), json),
+                        r.config,
+                    )
                 }
                 Err(e) => {
                     let json = serde_json::json!({ "undecodable": e.to_string() });
-                    (0, read_ns, View::Report(None, json))
+                    (0, read_ns, View::Report(None, json), None)
                 }
             };
             out.push(Captured {
@@ -245,6 +254,7 @@ impl Source for Reports {
                 trace_id: 0,
                 raw,
                 view,
+                learner_config,
             });
         }
         Ok(())

@@ -291,6 +291,31 @@ pub(crate) fn block_on(
     }
 }
 
+/// Waits until `subscribers()` is at least one: what a sender of a request checks before the
+/// first one.
+pub(crate) fn wait_for_subscriber(
+    actor: &Actor,
+    name: &str,
+    timeout: Duration,
+    subscribers: impl Fn() -> usize,
+) -> Result<(), RuntimeError> {
+    let start = Instant::now();
+    while subscribers() == 0 {
+        if actor.shutdown_requested() {
+            return Err(RuntimeError::Shutdown);
+        }
+        if start.elapsed() >= timeout {
+            return Err(RuntimeError::PeerMissing {
+                service: name.to_string(),
+                waited: timeout,
+            });
+        }
+        actor.heartbeat();
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    Ok(())
+}
+
 /// The sending end of a data-plane topic.
 pub struct Sender<T: Topic> {
     name: String,
@@ -353,21 +378,9 @@ impl<T: Topic> Sender<T> {
 
     /// Waits until at least one receiver is connected.
     pub fn wait_for_receiver(&self, actor: &Actor, timeout: Duration) -> Result<(), RuntimeError> {
-        let start = Instant::now();
-        while self.service.dynamic_config().number_of_subscribers() == 0 {
-            if actor.shutdown_requested() {
-                return Err(RuntimeError::Shutdown);
-            }
-            if start.elapsed() >= timeout {
-                return Err(RuntimeError::PeerMissing {
-                    service: self.name.clone(),
-                    waited: timeout,
-                });
-            }
-            actor.heartbeat();
-            std::thread::sleep(Duration::from_millis(5));
-        }
-        Ok(())
+        wait_for_subscriber(actor, &self.name, timeout, || {
+            self.service.dynamic_config().number_of_subscribers()
+        })
     }
 
     /// The full service name.

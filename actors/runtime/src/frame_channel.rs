@@ -31,7 +31,7 @@ fn open_frames(actor: &Actor, role: Role) -> Result<(String, FrameService), Runt
 /// The camera's end: loans a frame, lets the caller write every point in place, sends it.
 pub struct FrameSender {
     name: String,
-    _service: FrameService,
+    service: FrameService,
     publisher: Publisher<Ipc, [Point], FrameHeader>,
     notifier: Notifier<Ipc>,
     count: SendCount,
@@ -51,9 +51,21 @@ impl FrameSender {
         Ok(Self {
             count: SendCount::new(&name),
             name,
-            _service: service,
+            service,
             publisher,
             notifier,
+        })
+    }
+
+    /// Waits until at least one reader is connected.
+    pub fn wait_for_receiver(
+        &self,
+        actor: &Actor,
+        timeout: std::time::Duration,
+    ) -> Result<(), RuntimeError> {
+        crate::channel::wait_for_subscriber(actor, &self.name, timeout, || {
+            use iceoryx2::service::port_factory::PortFactory as _;
+            self.service.dynamic_config().number_of_subscribers()
         })
     }
 

@@ -98,7 +98,7 @@ pub(crate) fn open_slices<H: SliceHeader>(
 /// The writing end: loans a slice, lets the caller write every point in place, sends it.
 pub struct SliceSender<H: SliceHeader> {
     name: String,
-    _service: SliceService<H>,
+    service: SliceService<H>,
     publisher: Publisher<Ipc, [Point], H>,
     notifier: Notifier<Ipc>,
     count: SendCount,
@@ -119,9 +119,21 @@ impl<H: SliceHeader> SliceSender<H> {
         Ok(Self {
             count: SendCount::new(&name),
             name,
-            _service: service,
+            service,
             publisher,
             notifier,
+        })
+    }
+
+    /// Waits until at least one reader is connected.
+    pub fn wait_for_receiver(
+        &self,
+        actor: &Actor,
+        timeout: std::time::Duration,
+    ) -> Result<(), RuntimeError> {
+        crate::channel::wait_for_subscriber(actor, &self.name, timeout, || {
+            use iceoryx2::service::port_factory::PortFactory as _;
+            self.service.dynamic_config().number_of_subscribers()
         })
     }
 

@@ -145,7 +145,11 @@ pub(crate) fn rig_actors(
     }
     // The recorder last: it taps the services the others serve.
     if let Some(record) = &exp.record {
-        let cfg = record.recorder(rig.id(), out)?;
+        let mut cfg = record.recorder(rig.id(), out)?;
+        cfg.actors = actors
+            .iter()
+            .map(|(k, c)| (k.name().to_string(), c.clone()))
+            .collect();
         actors.push((ActorKind::Recorder, serde_json::to_string(&cfg)?));
     }
     Ok(actors)

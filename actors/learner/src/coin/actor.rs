@@ -58,7 +58,8 @@ pub(crate) fn run(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result
     // The rig first: a learner of another protocol version must fail here, naming both
     // versions, before it touches the orchestrator's services.
     let mut rig = ProcessRig::connect(&actor, timing).map_err(interrupted_or)?;
-    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
+    let reports =
+        Reports::open(&actor, timing.connect, args.config.as_deref()).map_err(interrupted_or)?;
     tracing::info!(run = %config.run_id, rig = actor.rig(), from = sent, "coin learner connected");
 
     report(

@@ -43,7 +43,8 @@ pub(crate) fn run(args: &ActorArgs, config: GraspabilityConfig) -> anyhow::Resul
     // versions, before it touches the orchestrator's services.
     let mut rig = ProcessTrialRig::connect(&actor, timing, config.object, config.on_table_max_m)
         .map_err(interrupted_or)?;
-    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
+    let reports =
+        Reports::open(&actor, timing.connect, args.config.as_deref()).map_err(interrupted_or)?;
     let n = match rig.load_pairs(config.pair_source, config.planning_seed()) {
         Ok(n) => n,
         Err(PairsError::Interrupted) => bail!("interrupted"),

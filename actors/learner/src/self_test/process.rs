@@ -100,7 +100,8 @@ pub(crate) fn run(args: &ActorArgs, config: SelfTestConfig) -> anyhow::Result<()
     if actor.shutdown_requested() {
         anyhow::bail!("interrupted");
     }
-    let reports = Reports::open(&actor, timing.connect).map_err(interrupted_or)?;
+    let reports =
+        Reports::open(&actor, timing.connect, args.config.as_deref()).map_err(interrupted_or)?;
     let (passed, detail) = match &result {
         Ok(what) => (true, report_detail(what.clone())),
         Err(why) => (false, report_detail(why.to_string())),
