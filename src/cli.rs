@@ -92,8 +92,15 @@ pub(crate) enum Command {
         /// The MCAP file.
         file: PathBuf,
         /// perception, grasp-planning, learner, gripper-driver or arm-driver.
-        #[arg(long, value_parser = parse_kind)]
-        actor: ActorKind,
+        #[arg(long, value_parser = parse_kind, required_unless_present = "into")]
+        actor: Option<ActorKind>,
+        /// Instead: play the recorded depth frames into this live rig in place of its camera
+        /// (each frame request answered with the next recorded frame), until Ctrl-C.
+        #[arg(long, requires = "domain", conflicts_with = "actor")]
+        into: Option<String>,
+        /// With --into: the live rig's iceoryx2 domain.
+        #[arg(long)]
+        domain: Option<String>,
         /// 1 = the recorded pace, 2 = twice as fast, 0 = as fast as the actor answers.
         #[arg(long, default_value_t = 0.0)]
         rate: f64,

@@ -165,11 +165,27 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
         }
         Command::Replay {
             file,
+            into: Some(rig),
+            domain: Some(domain),
+            repeat,
+            ..
+        } => {
+            let played = temper_recorder::replay::into::into_rig(&file, &rig, &domain, repeat)?;
+            println!(
+                "temper replay: {} recorded frames played into {rig}; {} requests refused",
+                played.frames, played.refused
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Replay {
+            file,
             actor,
             rate,
             repeat,
             timeout_s,
+            ..
         } => {
+            let actor = actor.ok_or_else(|| anyhow::anyhow!("--actor or --into is needed"))?;
             let timeout = temper_protocol::Seconds::new(timeout_s)
                 .map_err(|e| anyhow::anyhow!("--timeout-s: {e}"))?
                 .duration();

@@ -249,6 +249,32 @@ fn an_s0_experiment_recorded_on_two_rigs_keeps_every_message_and_its_results() {
         }
     }
     assert_eq!(total, journal_trials.values().sum::<usize>());
+    // The report links each run's recording; `temper status` shows each rig's size.
+    let report = std::fs::read_to_string(recorded.join("report.md")).unwrap();
+    for (rig, files) in &by_rig {
+        for f in files {
+            let name = format!(
+                "recordings/{rig}/{}",
+                f.file_name().unwrap().to_string_lossy()
+            );
+            assert!(
+                report.contains(&format!("[{name}]({name})")),
+                "report lacks {name}"
+            );
+        }
+    }
+    let mut cmd = temper();
+    cmd.arg("status").arg(&recorded);
+    let (status, stdout, stderr) = run(cmd, Duration::from_secs(30));
+    assert!(status.success(), "{stderr}");
+    for rig in by_rig.keys() {
+        assert!(
+            stdout
+                .lines()
+                .any(|l| l.starts_with(&format!("recording {rig}: ")) && l.contains("MiB")),
+            "status lacks {rig}'s recording:\n{stdout}"
+        );
+    }
     // `temper record info` and `export`.
     let file = &by_rig["rig0"][0];
     let mut cmd = temper();
@@ -336,4 +362,49 @@ fn ctrl_c_mid_run_leaves_every_recording_readable_and_no_shared_memory() {
     }
     assert!(messages > 0, "nothing recorded before Ctrl-C");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_recording_that_cannot_be_written_stops_with_a_journaled_reason_and_the_experiment_goes_on() {
+    let dir = scratch("record-fail");
+    let exp = s0_experiment(&dir, "rec-fail", 1);
+    let out = dir.join("out");
+    std::fs::create_dir_all(out.join("recordings")).unwrap();
+    // rig0's folder is a file: its recorder's first write fails, as on a full disk.
+    std::fs::write(out.join("recordings/rig0"), "").unwrap();
+    run_to_end(&exp, &out, true);
+    let events = journal(&out);
+    let stopped: Vec<_> = events
+        .iter()
+        .filter(|e| e["event"] == "recording-stopped")
+        .collect();
+    assert_eq!(stopped.len(), 1, "{stopped:?}");
+    assert_eq!(stopped[0]["rig"], "rig0");
+    let reason = stopped[0]["reason"].as_str().unwrap();
+    assert!(reason.contains("recordings/rig0"), "{reason}");
+    // The experiment went on: every run finished, and rig1 recorded its runs.
+    let last = events.last().unwrap();
+    assert_eq!(
+        (&last["event"], &last["status"]),
+        (&"experiment-ended".into(), &"complete".into())
+    );
+    let rig1_runs = events
+        .iter()
+        .filter(|e| e["event"] == "run-started" && e["rig"] == "rig1")
+        .count();
+    assert_eq!(recordings_of(&out, "rig1"), rig1_runs);
+    let mut cmd = temper();
+    cmd.arg("status").arg(&out);
+    let (_, stdout, _) = run(cmd, Duration::from_secs(30));
+    assert!(
+        stdout.contains("recording of rig rig0 stopped: "),
+        "{stdout}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+fn recordings_of(out: &Path, rig: &str) -> usize {
+    std::fs::read_dir(out.join("recordings").join(rig))
+        .map(|d| d.flatten().count())
+        .unwrap_or(0)
 }

@@ -10,7 +10,14 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use common::*;
+use temper_protocol::Header;
+use temper_protocol::control::ActorKind;
+use temper_protocol::frame::{FrameRequest, FrameRequestTopic};
 use temper_recording::{ChannelKind, FoxgloveSchema, Message, Writer};
+use temper_runtime::channel::{Role, Sender};
+use temper_runtime::frame_channel::FrameReceiver;
+use temper_runtime::shutdown::Shutdown;
+use temper_runtime::{Actor, ActorArgs};
 
 const LIMIT: Duration = Duration::from_secs(600);
 
@@ -108,6 +115,7 @@ fn recorded_runs_replay_byte_identical_a_flipped_byte_differs_and_a_gap_is_refus
     identical(&s0, &s1);
     a_flipped_byte_is_reported(&dir, &s0);
     a_gap_is_refused(&dir, &s0);
+    frames_play_into_a_live_rig(&s0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -197,4 +205,76 @@ fn a_gap_is_refused(dir: &Path, s0: &Path) {
     );
     // The actor was never started: it would have said so on stderr as it connected.
     assert!(!stderr.contains("actor perception"), "{stderr}");
+}
+
+/// `--into`: each frame request of a live rig is answered with the next recorded frame, its
+/// points bit for bit, its header echoing the request.
+fn frames_play_into_a_live_rig(s0: &Path) {
+    let domain = format!("temper_{}_into_", std::process::id());
+    let mut cmd = temper();
+    cmd.arg("replay")
+        .arg(s0)
+        .args(["--into", "rig0", "--domain", &domain])
+        .stdout(std::process::Stdio::piped());
+    let mut player = Guard::spawn(cmd);
+    let recorded: Vec<Vec<u32>> = temper_recording::read(s0)
+        .unwrap()
+        .messages
+        .iter()
+        .filter(|m| m.topic == "raw/camera/depth")
+        .map(|m| {
+            m.data[136..]
+                .chunks_exact(4)
+                .map(|b| u32::from_le_bytes(b.try_into().unwrap()))
+                .collect()
+        })
+        .collect();
+    assert!(recorded.len() > 2);
+    {
+        let learner = Actor::with_shutdown(
+            ActorKind::Learner,
+            &ActorArgs::new(&domain, "rig0"),
+            Shutdown::never(),
+        )
+        .unwrap();
+        let wait = Duration::from_secs(20);
+        let tx = Sender::<FrameRequestTopic>::open(&learner, Role::Connect(wait)).unwrap();
+        let rx = FrameReceiver::open(&learner, Role::Connect(wait)).unwrap();
+        tx.wait_for_receiver(&learner, wait).unwrap();
+        for (i, points) in recorded.iter().enumerate() {
+            let seq = i as u64 + 1;
+            tx.request(FrameRequest {
+                header: Header::new(seq, 77),
+            })
+            .unwrap();
+            let frame = rx.recv_frame(&learner, seq, wait).unwrap();
+            assert_eq!(frame.header().header.trace_id, 77);
+            let got: Vec<u32> = frame
+                .points()
+                .iter()
+                .flat_map(|p| p.map(f32::to_bits))
+                .collect();
+            assert_eq!(&got, points, "frame {i}");
+        }
+    }
+    player.signal(libc::SIGINT);
+    assert!(player.wait_for(Duration::from_secs(20)).success());
+    let mut stdout = String::new();
+    use std::io::Read as _;
+    player
+        .child
+        .stdout
+        .take()
+        .unwrap()
+        .read_to_string(&mut stdout)
+        .unwrap();
+    assert!(
+        stdout.contains(&format!(
+            "{} recorded frames played into rig0",
+            recorded.len()
+        )),
+        "{stdout}"
+    );
+    assert_eq!(shm_left(&domain), Vec::<String>::new());
+    remove_global_mgmt(&domain);
 }

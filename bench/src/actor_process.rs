@@ -51,6 +51,11 @@ impl ActorProcess {
         )))?;
         Ok(Self { child })
     }
+
+    /// Its process id.
+    pub fn pid(&self) -> u32 {
+        self.child.id()
+    }
 }
 
 impl Drop for ActorProcess {

@@ -249,5 +249,5 @@ impl ControlTopic for RigReportTopic {
         max_subscribers: 2,
         safe_overflow: true,
     };
-    const MAX_LEN: usize = 16 * 1024;
+    const MAX_LEN: usize = 8 * 1024;
 }

@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 use anyhow::{anyhow, bail};
 use serde::Serialize;
 use serde::de::DeserializeOwned;
+use temper_protocol::ControlTopic as _;
 use temper_protocol::control::{Report, ReportTopic, RigReport, RigReportTopic};
 use temper_runtime::channel::Role;
 use temper_runtime::{Actor, ControlSender, RuntimeError};
@@ -45,7 +46,14 @@ impl Reports {
             orchestrator: ControlSender::open(actor, Role::Connect(connect))?,
             rig: ControlSender::open(actor, Role::Serve)?,
             sent: Cell::new(0),
-            config: config.map(str::to_string),
+            config: config.and_then(|c| {
+                // Room for the report beside it: a longer one is not recorded, never fatal.
+                let fits = c.len() + 1024 <= RigReportTopic::MAX_LEN;
+                if !fits {
+                    tracing::warn!("the learner's config is too long to go into a recording");
+                }
+                fits.then(|| c.to_string())
+            }),
         })
     }
 }

@@ -19,7 +19,8 @@ pub mod record;
 pub mod replay;
 pub mod topics;
 
-use std::sync::mpsc;
+use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
 use temper_protocol::control::{ActorKind, Report, ReportTopic};
@@ -33,7 +34,7 @@ use topics::Captured;
 /// How often the recorder looks for services it has not tapped yet.
 const ATTACH_EVERY: Duration = Duration::from_millis(20);
 /// The pause of an idle poll: well below the time a tap's queue takes to fill.
-const IDLE: Duration = Duration::from_micros(500);
+const IDLE: Duration = Duration::from_millis(1);
 /// How often the files are flushed (a chunk ends, the counts are written).
 const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Batches queued for the writer before the tapping thread waits for it.
@@ -46,10 +47,23 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let actor = Actor::start(ActorKind::Recorder, args)?;
     let mut sources = topics::sources(&actor, |p| cfg.keeps_topic(p))?;
     let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
+    let backlog = Arc::new(AtomicUsize::new(0));
+    let writer_tid = Arc::new(AtomicI32::new(0));
     let rig = actor.rig().to_string();
     let writer = std::thread::Builder::new()
         .name("recorder-writer".into())
-        .spawn(move || write_all(Recording::new(&rig, cfg), rx))?;
+        .spawn({
+            let (backlog, tid) = (backlog.clone(), writer_tid.clone());
+            move || {
+                // SAFETY: gettid(2) has no preconditions.
+                tid.store(unsafe { libc::gettid() }, Ordering::Relaxed);
+                write_all(Recording::new(&rig, cfg), rx, &backlog)
+            }
+        })?;
+    let mut priority = Priority {
+        tid: writer_tid,
+        idle: false,
+    };
     let mut attached = vec![false; sources.len()];
     let mut looked = Instant::now() - ATTACH_EVERY;
     let mut writing = true;
@@ -70,9 +84,12 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         if !batch.is_empty() && writing {
             // In send order, so a run's `Started` comes before its first request.
             batch.sort_by_key(|c| c.stamp_ns);
+            priority.follow(backlog.fetch_add(1, Ordering::Relaxed) + 1);
             writing = tx.send(batch).is_ok();
             if !writing {
-                stopped(&actor, &writer_error(writer)?);
+                // Kept open while idle: a sample of a publisher gone before the orchestrator
+                // connected to it would never arrive.
+                let _told = stopped(&actor, &writer_error(writer)?);
                 return idle_until_shutdown(&actor);
             }
         } else if !last {
@@ -83,24 +100,83 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             break;
         }
     }
+    // The rig stops: nothing to yield to any more, and the files must be finished in time.
+    priority.set(false);
     drop(tx);
     match writer.join() {
         Ok(Ok(())) => Ok(()),
         Ok(Err(e)) => {
-            stopped(&actor, &e);
+            // At the stage's end: the log says it; the orchestrator may be gone already.
+            let _told = stopped(&actor, &e);
+            std::thread::sleep(Duration::from_millis(100));
             Ok(())
         }
         Err(_) => anyhow::bail!("the recorder's writer thread panicked"),
     }
 }
 
+/// The writer's priority, set by the tapping thread (whose work is small, at the normal
+/// priority): `SCHED_IDLE` while the writer keeps up, so it runs only on a core no rig actor
+/// wants and a waking actor preempts it at once; the normal priority while more than
+/// [`BEHIND`] batches wait, and when the recorder stops, so a busy machine never starves it.
+struct Priority {
+    /// The writer thread's id (0 until it has started).
+    tid: Arc<AtomicI32>,
+    idle: bool,
+}
+
+/// Batches waiting beyond which the writer stops yielding to the rig.
+const BEHIND: usize = 256;
+/// Batches waiting below which it yields again.
+const CAUGHT_UP: usize = 16;
+
+impl Priority {
+    fn set(&mut self, idle: bool) {
+        let tid = self.tid.load(Ordering::Relaxed);
+        if self.idle == idle || tid == 0 {
+            return;
+        }
+        self.idle = idle;
+        let policy = if idle {
+            libc::SCHED_IDLE
+        } else {
+            libc::SCHED_OTHER
+        };
+        let param = libc::sched_param { sched_priority: 0 };
+        // SAFETY: sched_setscheduler(2) on a thread of this process with a valid parameter;
+        // moving between SCHED_OTHER and SCHED_IDLE needs no privilege.
+        if unsafe { libc::sched_setscheduler(tid, policy, &param) } != 0 {
+            tracing::warn!(
+                "the recorder's writer cannot change its priority: {}",
+                std::io::Error::last_os_error()
+            );
+        }
+    }
+
+    /// Follows the backlog of `waiting` batches.
+    fn follow(&mut self, waiting: usize) {
+        if waiting > BEHIND {
+            self.set(false);
+        } else if waiting < CAUGHT_UP {
+            self.set(true);
+        }
+    }
+}
+
 /// The writer thread: takes batches until the tapping thread hangs up, flushing once a
 /// second; finishes every file. Returns the first write error, which ends it.
-fn write_all(mut rec: Recording, rx: mpsc::Receiver<Vec<Captured>>) -> Result<(), String> {
+fn write_all(
+    mut rec: Recording,
+    rx: mpsc::Receiver<Vec<Captured>>,
+    backlog: &AtomicUsize,
+) -> Result<(), String> {
     let mut flushed = Instant::now();
     loop {
         match rx.recv_timeout(FLUSH_EVERY) {
-            Ok(batch) => rec.take(batch).map_err(|e| e.to_string())?,
+            Ok(batch) => {
+                backlog.fetch_sub(1, Ordering::Relaxed);
+                rec.take(batch).map_err(|e| e.to_string())?;
+            }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => break,
         }
@@ -121,16 +197,21 @@ fn writer_error(writer: std::thread::JoinHandle<Result<(), String>>) -> anyhow::
 }
 
 /// Says why the recording stopped: in the log, and to the orchestrator, which journals it.
-fn stopped(actor: &Actor, why: &str) {
+/// Returns the sender, which must stay open until the orchestrator has read it.
+fn stopped(actor: &Actor, why: &str) -> Option<ControlSender<ReportTopic>> {
     tracing::error!(rig = actor.rig(), "recording stopped: {why}");
     let report = Report::RecordingStopped {
         rig: actor.rig().to_string(),
         reason: why.to_string(),
     };
-    let sent = ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
-        .and_then(|tx| tx.send(&report));
-    if let Err(e) = sent {
-        tracing::error!("the orchestrator was not told that the recording stopped: {e}");
+    let told = ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
+        .and_then(|tx| tx.send(&report).map(|_| tx));
+    match told {
+        Ok(tx) => Some(tx),
+        Err(e) => {
+            tracing::error!("the orchestrator was not told that the recording stopped: {e}");
+            None
+        }
     }
 }
 

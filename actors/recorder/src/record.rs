@@ -196,6 +196,8 @@ pub struct Recording {
     /// Messages read outside any run since the last run or self-test ended (at most
     /// [`BETWEEN_RUNS`], the newest): the next run's, when its `Started` comes.
     between: Vec<(Captured, u64)>,
+    /// The send time of the rig's last self-test's end: nothing sent before it is a run's.
+    floor_ns: u64,
     last_sent: HashMap<(&'static str, u128), u64>,
 }
 
@@ -209,6 +211,7 @@ impl Recording {
             current: None,
             ended: None,
             between: Vec::new(),
+            floor_ns: 0,
             last_sent: HashMap::new(),
         }
     }
@@ -240,6 +243,10 @@ impl Recording {
             Some((run_id, end)) if c.stamp_ns <= *end => Some(run_id.clone()),
             _ => None,
         };
+        if ended_run.is_none() && c.stamp_ns <= self.floor_ns {
+            // Sent before the rig's last self-test ended: the self-test's.
+            return Ok(());
+        }
         match (&mut self.current, ended_run) {
             // Sent before the last run ended, read after: still that run's, after its last
             // record, so part of no trial and kept only without a trial filter.
@@ -347,7 +354,8 @@ impl Recording {
                 Ok(())
             }
             Some(Report::SelfTest { .. }) => {
-                // The self-test's traffic is no run's.
+                // The self-test's traffic is no run's, even what is read after this.
+                self.floor_ns = self.floor_ns.max(c.stamp_ns);
                 self.between.clear();
                 Ok(())
             }

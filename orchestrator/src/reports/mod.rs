@@ -15,6 +15,7 @@ pub mod faults;
 pub mod graspability;
 pub mod hosts;
 pub mod leases;
+pub mod recordings;
 pub mod stats;
 
 use std::path::Path;
@@ -54,6 +55,7 @@ pub fn write_outputs(dir: &Path, exp: &Experiment) -> anyhow::Result<Outputs> {
     md.push_str(&leases::section(exp, &events));
     md.push_str(&faults::section(&events));
     md.push_str(&hosts::section(&events));
+    md.push_str(&recordings::section(dir, &events));
     std::fs::write(dir.join("report.md"), md)?;
     Ok(out)
 }

@@ -11,6 +11,7 @@
 //! starts: the actor would be fed other inputs than it had.
 
 pub mod diff;
+pub mod into;
 pub mod ports;
 mod script;
 

@@ -38,12 +38,18 @@ pub struct Comparable {
 pub trait Port {
     /// Its path below the rig.
     fn path(&self) -> &'static str;
-    /// An input: sends a recorded message.
-    fn send(&self, raw: &[u8]) -> Result<(), ReplayError>;
+    /// An input: sends a recorded message (an output ignores it).
+    fn send(&self, _raw: &[u8]) -> Result<(), ReplayError> {
+        Ok(())
+    }
     /// An input: waits until the actor reads this service.
-    fn wait_ready(&self, actor: &Actor, timeout: Duration) -> Result<(), ReplayError>;
-    /// An output: the actor's next message here, if one is queued.
-    fn recv(&self) -> Result<Option<Comparable>, ReplayError>;
+    fn wait_ready(&self, _actor: &Actor, _timeout: Duration) -> Result<(), ReplayError> {
+        Ok(())
+    }
+    /// An output: the actor's next message here, if one is queued (an input has none).
+    fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
+        Ok(None)
+    }
     /// The recorded message in comparable form.
     fn recorded(&self, raw: &[u8]) -> Result<Comparable, ReplayError>;
 }
@@ -114,9 +120,6 @@ where
     fn wait_ready(&self, actor: &Actor, timeout: Duration) -> Result<(), ReplayError> {
         self.0.wait_for_receiver(actor, timeout).map_err(ipc)
     }
-    fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
-        Ok(None)
-    }
     fn recorded(&self, raw: &[u8]) -> Result<Comparable, ReplayError> {
         typed_recorded::<T::Payload>(T::PATH, raw)
     }
@@ -128,12 +131,6 @@ where
 {
     fn path(&self) -> &'static str {
         T::PATH
-    }
-    fn send(&self, _: &[u8]) -> Result<(), ReplayError> {
-        Ok(())
-    }
-    fn wait_ready(&self, _: &Actor, _: Duration) -> Result<(), ReplayError> {
-        Ok(())
     }
     fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
         Ok(self.0.try_recv().map_err(ipc)?.map(typed_comparable))
@@ -205,9 +202,6 @@ impl Port for FramesIn {
     fn wait_ready(&self, actor: &Actor, timeout: Duration) -> Result<(), ReplayError> {
         self.0.wait_for_receiver(actor, timeout).map_err(ipc)
     }
-    fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
-        Ok(None)
-    }
     fn recorded(&self, raw: &[u8]) -> Result<Comparable, ReplayError> {
         slice_recorded(FRAME_PATH, raw)
     }
@@ -239,9 +233,6 @@ impl Port for EdgesIn {
     fn wait_ready(&self, actor: &Actor, timeout: Duration) -> Result<(), ReplayError> {
         self.0.wait_for_receiver(actor, timeout).map_err(ipc)
     }
-    fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
-        Ok(None)
-    }
     fn recorded(&self, raw: &[u8]) -> Result<Comparable, ReplayError> {
         slice_recorded(EDGES_PATH, raw)
     }
@@ -262,12 +253,6 @@ impl EdgesOut {
 impl Port for EdgesOut {
     fn path(&self) -> &'static str {
         EDGES_PATH
-    }
-    fn send(&self, _: &[u8]) -> Result<(), ReplayError> {
-        Ok(())
-    }
-    fn wait_ready(&self, _: &Actor, _: Duration) -> Result<(), ReplayError> {
-        Ok(())
     }
     fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
         Ok(self
@@ -307,12 +292,6 @@ fn report_comparable(mut r: Report) -> Comparable {
 impl Port for ReportsOut {
     fn path(&self) -> &'static str {
         REPORTS_PATH
-    }
-    fn send(&self, _: &[u8]) -> Result<(), ReplayError> {
-        Ok(())
-    }
-    fn wait_ready(&self, _: &Actor, _: Duration) -> Result<(), ReplayError> {
-        Ok(())
     }
     fn recv(&self) -> Result<Option<Comparable>, ReplayError> {
         match self.0.try_recv().map_err(ipc)? {

@@ -129,7 +129,7 @@ fn learner_config(rec: &Recording) -> Result<String, ReplayError> {
 }
 
 /// Checks that a recorded channel's sequence numbers have no gap.
-fn no_gap(rec: &Recording, topic: &str) -> Result<(), ReplayError> {
+pub(super) fn no_gap(rec: &Recording, topic: &str) -> Result<(), ReplayError> {
     let mut last: Option<u32> = None;
     for m in rec.messages.iter().filter(|m| m.topic == topic) {
         if let Some(l) = last
