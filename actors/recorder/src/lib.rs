@@ -33,8 +33,12 @@ use topics::Captured;
 
 /// How often the recorder looks for services it has not tapped yet.
 const ATTACH_EVERY: Duration = Duration::from_millis(20);
-/// The pause of an idle poll: well below the time a tap's queue takes to fill.
+/// The pause between two passes over the taps: well below the time a tap's queue (64
+/// messages, 8 clouds) takes to fill.
 const IDLE: Duration = Duration::from_millis(1);
+/// Samples read in one pass from which the next pass follows at once (a burst may be filling
+/// a queue).
+const BUSY_PASS: usize = 32;
 /// How often the files are flushed (a chunk ends, the counts are written).
 const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Batches queued for the writer before the tapping thread waits for it.
@@ -81,6 +85,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         for s in &mut sources {
             s.drain(&mut batch)?;
         }
+        let pass = batch.len();
         if !batch.is_empty() && writing {
             // In send order, so a run's `Started` comes before its first request.
             batch.sort_by_key(|c| c.stamp_ns);
@@ -92,12 +97,15 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 let _told = stopped(&actor, &writer_error(writer)?);
                 return idle_until_shutdown(&actor);
             }
-        } else if !last {
-            actor.heartbeat();
-            std::thread::sleep(IDLE);
         }
+        actor.heartbeat();
         if last {
             break;
+        }
+        // A pause after every pass that left every queue far from full: the recorder reads in
+        // bursts, not a sample at a time, and keeps off the cores the loop is using.
+        if pass < BUSY_PASS {
+            std::thread::sleep(IDLE);
         }
     }
     // The rig stops: nothing to yield to any more, and the files must be finished in time.
