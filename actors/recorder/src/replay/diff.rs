@@ -50,11 +50,12 @@ mod tests {
     fn nested_differences_are_named_by_path_and_capped() {
         let a = json!({"header": {"seq": 1}, "table": [0.0, 1.0], "reason": "x"});
         let b = json!({"header": {"seq": 1}, "table": [0.0, 2.0], "reason": "y"});
+        // In key order (serde_json's maps are sorted), each leaf once.
         assert_eq!(
             fields(&a, &b, 8),
             vec![
-                "table[1]: 1.0 → 2.0".to_string(),
-                "reason: \"x\" → \"y\"".to_string()
+                "reason: \"x\" → \"y\"".to_string(),
+                "table[1]: 1.0 → 2.0".to_string()
             ]
         );
         assert_eq!(fields(&a, &b, 1).len(), 1);
