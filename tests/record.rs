@@ -12,7 +12,6 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use temper_protocol::frame::FrameHeader;
-use temper_protocol::wire;
 use temper_recording::foxglove;
 
 const LIMIT: Duration = Duration::from_secs(600);
@@ -63,18 +62,9 @@ fn sent_of(raw: &[u8]) -> u64 {
     u64::from_le_bytes(raw[24..32].try_into().unwrap())
 }
 
-const FRAME_HEADER_BYTES: usize = 136;
-
+/// A recorded slice's header and points, read as a replay reads them.
 fn slice_points(raw: &[u8]) -> (FrameHeader, Vec<[f32; 3]>) {
-    let header: FrameHeader = wire::from_bytes(&raw[..FRAME_HEADER_BYTES]).unwrap();
-    let points = raw[FRAME_HEADER_BYTES..]
-        .chunks_exact(12)
-        .map(|c| {
-            let f = |i: usize| f32::from_le_bytes(c[i..i + 4].try_into().unwrap());
-            [f(0), f(4), f(8)]
-        })
-        .collect();
-    (header, points)
+    temper_recorder::replay::ports::split_slice("test", raw).unwrap()
 }
 
 fn count(rec: &temper_recording::Recording, topic: &str) -> usize {

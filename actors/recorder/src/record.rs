@@ -398,14 +398,6 @@ impl Recording {
         Ok(())
     }
 
-    /// Bytes written per run so far.
-    pub fn sizes(&self) -> BTreeMap<String, u64> {
-        self.files
-            .iter()
-            .map(|(k, f)| (k.clone(), f.writer.bytes_written()))
-            .collect()
-    }
-
     /// Finishes every file (summary, index, counts); the first error is returned after all
     /// were tried.
     pub fn finish(self) -> Result<(), RecordingError> {

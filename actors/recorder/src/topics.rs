@@ -90,8 +90,6 @@ pub struct Captured {
     pub stamp_ns: u64,
     /// When the recorder read it, `CLOCK_MONOTONIC` ns.
     pub read_ns: u64,
-    /// Its trace id (0 for reports).
-    pub trace_id: u64,
     /// The exact bytes.
     pub raw: Vec<u8>,
     /// The viewable form.
@@ -139,7 +137,6 @@ where
                 sent: h.sent,
                 stamp_ns: h.stamp_ns,
                 read_ns: temper_runtime::now_ns(),
-                trace_id: h.trace_id,
                 raw: wire::to_bytes(&msg),
                 view: View::Fields(fields_json::<T::Payload>),
                 learner_config: None,
@@ -203,7 +200,6 @@ impl Source for Slices {
                 sent: header.header.sent,
                 stamp_ns: header.header.stamp_ns,
                 read_ns: temper_runtime::now_ns(),
-                trace_id: header.header.trace_id,
                 raw,
                 view,
                 learner_config: None,
@@ -251,7 +247,6 @@ impl Source for Reports {
                 sent,
                 stamp_ns,
                 read_ns,
-                trace_id: 0,
                 raw,
                 view,
                 learner_config,

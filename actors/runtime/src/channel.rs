@@ -74,22 +74,36 @@ pub(crate) fn iox_name(name: &str) -> Result<ServiceName, RuntimeError> {
 /// Waits until `name` exists as a pub-sub service, failing fast when a peer of another protocol
 /// version serves the same path.
 fn wait_for_service(actor: &Actor, name: &str, timeout: Duration) -> Result<(), RuntimeError> {
-    let start = Instant::now();
     let iox = iox_name(name)?;
     let (ours, rest) = parse_service_name(name).unwrap_or((actor.protocol_version(), name));
-    loop {
+    wait_until(actor, name, timeout, Duration::from_millis(10), || {
         let exists = Ipc::does_exist(&iox, actor.iox_config(), MessagingPattern::PublishSubscribe)
             .map_err(|e| RuntimeError::ipc(format!("looking up `{name}`"), e))?;
         if exists {
-            return Ok(());
+            return Ok(true);
         }
-        if let Some(theirs) = other_version_serving(actor, rest, ours)? {
-            return Err(RuntimeError::ProtocolMismatch {
+        match other_version_serving(actor, rest, ours)? {
+            Some(theirs) => Err(RuntimeError::ProtocolMismatch {
                 service: rest.to_string(),
                 ours,
                 theirs,
-            });
+            }),
+            None => Ok(false),
         }
+    })
+}
+
+/// Polls `done` every `step` until it says true, heartbeating; fails with [`RuntimeError::Shutdown`]
+/// on shutdown and [`RuntimeError::PeerMissing`] naming `name` after `timeout`.
+fn wait_until(
+    actor: &Actor,
+    name: &str,
+    timeout: Duration,
+    step: Duration,
+    mut done: impl FnMut() -> Result<bool, RuntimeError>,
+) -> Result<(), RuntimeError> {
+    let start = Instant::now();
+    while !done()? {
         if actor.shutdown_requested() {
             return Err(RuntimeError::Shutdown);
         }
@@ -100,8 +114,9 @@ fn wait_for_service(actor: &Actor, name: &str, timeout: Duration) -> Result<(), 
             });
         }
         actor.heartbeat();
-        std::thread::sleep(Duration::from_millis(10));
+        std::thread::sleep(step);
     }
+    Ok(())
 }
 
 fn other_version_serving(
@@ -299,21 +314,9 @@ pub(crate) fn wait_for_subscriber(
     timeout: Duration,
     subscribers: impl Fn() -> usize,
 ) -> Result<(), RuntimeError> {
-    let start = Instant::now();
-    while subscribers() == 0 {
-        if actor.shutdown_requested() {
-            return Err(RuntimeError::Shutdown);
-        }
-        if start.elapsed() >= timeout {
-            return Err(RuntimeError::PeerMissing {
-                service: name.to_string(),
-                waited: timeout,
-            });
-        }
-        actor.heartbeat();
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    Ok(())
+    wait_until(actor, name, timeout, Duration::from_millis(5), || {
+        Ok(subscribers() > 0)
+    })
 }
 
 /// The sending end of a data-plane topic.
