@@ -84,15 +84,26 @@ impl Recorder {
         })
     }
 
-    /// Stops it (its files are finished) and returns the bytes it wrote.
-    fn stop(self) -> u64 {
+    /// Stops it (its files are finished) and returns the bytes it wrote and the samples it
+    /// counted as lost.
+    fn stop(self) -> Res<(u64, u64)> {
         drop(self.process);
-        std::fs::read_dir(&self.dir)
-            .into_iter()
-            .flatten()
-            .flatten()
-            .filter_map(|e| e.metadata().ok().map(|m| m.len()))
-            .sum()
+        let (mut bytes, mut lost) = (0, 0);
+        for e in std::fs::read_dir(&self.dir)?.flatten() {
+            bytes += e.metadata()?.len();
+            let rec = temper_recording::read(&e.path())?;
+            let counts = rec
+                .metadata
+                .get("temper.recorder")
+                .cloned()
+                .unwrap_or_default();
+            for (k, v) in counts {
+                if k.starts_with("lost.") {
+                    lost += v.parse::<u64>()?;
+                }
+            }
+        }
+        Ok((bytes, lost))
     }
 }
 
@@ -138,6 +149,8 @@ struct Measured<T> {
     result: T,
     cores: Option<f64>,
     bytes: Option<u64>,
+    /// Samples the recorder counted as lost.
+    lost: u64,
 }
 
 fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -> Res<Measured<T>> {
@@ -171,13 +184,17 @@ fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -
             .map(|(c0, p)| (cpu_s(p) - c0) / t0.elapsed().as_secs_f64());
         Ok(r)
     })?;
-    let bytes = recorder.map(Recorder::stop);
+    let (bytes, lost) = match recorder.map(Recorder::stop).transpose()? {
+        Some((b, l)) => (Some(b), l),
+        None => (None, 0),
+    };
     let _ = domain.remove_leftovers();
     let _ = std::fs::remove_dir_all(&scratch);
     Ok(Measured {
         result,
         cores: cpu,
         bytes,
+        lost,
     })
 }
 
@@ -263,7 +280,7 @@ fn main() -> Res<()> {
     );
     let (mut p50, mut p99, mut rate, mut s1_cores, mut s0_cores) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let (mut step_bytes, mut trial_bytes) = (Vec::new(), Vec::new());
+    let (mut step_bytes, mut trial_bytes, mut lost) = (Vec::new(), Vec::new(), 0);
     let (mut off50, mut on50, mut off99, mut on99, mut off_rate, mut on_rate) = (
         Vec::new(),
         Vec::new(),
@@ -283,6 +300,7 @@ fn main() -> Res<()> {
         p99.push(on.result.p99 as f64 / off.result.p99 as f64);
         s1_cores.extend(on.cores);
         step_bytes.extend(on.bytes.map(|b| b as f64 / (steps + 100) as f64));
+        lost += on.lost;
         let off = s0_rate(rep * 4 + 2, false, trials)?;
         let on = s0_rate(rep * 4 + 3, true, trials)?;
         off_rate.push(off.result);
@@ -290,6 +308,7 @@ fn main() -> Res<()> {
         rate.push(on.result / off.result);
         s0_cores.extend(on.cores);
         trial_bytes.extend(on.bytes.map(|b| b as f64 / (trials + 20) as f64));
+        lost += on.lost;
         println!(
             "rep {rep}: S1 step p50 {:.1} → {:.1} µs, p99 {:.1} → {:.1} µs; S0 {:.1} → {:.1} trials/s",
             off50[rep], on50[rep], off99[rep], on99[rep], off_rate[rep], on_rate[rep]
@@ -325,7 +344,8 @@ fn main() -> Res<()> {
     );
     let _ = writeln!(
         md,
-        "Recorded per S1 step: {:.0} bytes; per S0 trial of the bench's 640×480 rig: {:.0} KiB.",
+        "Recorded per S1 step: {:.0} bytes; per S0 trial of the bench's 640×480 rig: {:.0} KiB. \
+         Samples lost by the recorder, all runs: {lost}.",
         median(step_bytes),
         median(trial_bytes) / 1024.0
     );

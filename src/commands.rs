@@ -200,20 +200,27 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 exe: std::env::current_exe()?,
                 timeout,
             };
-            Ok(match temper_recorder::replay::replay(&opts) {
-                Ok(outcome @ temper_recorder::replay::Outcome::Identical { .. }) => {
-                    println!("temper replay {actor}: {outcome}");
-                    ExitCode::SUCCESS
+            let mut each_pass = |pass: &temper_recorder::replay::Pass| {
+                if repeat {
+                    println!("temper replay {actor}: {pass}");
                 }
-                Ok(outcome) => {
-                    println!("temper replay {actor}: {outcome}");
-                    ExitCode::from(1)
-                }
-                Err(e) => {
-                    eprintln!("temper replay {actor}: {e}");
-                    ExitCode::from(2)
-                }
-            })
+            };
+            Ok(
+                match temper_recorder::replay::replay(&opts, &mut each_pass) {
+                    Ok(outcome @ temper_recorder::replay::Outcome::Identical { .. }) => {
+                        println!("temper replay {actor}: {outcome}");
+                        ExitCode::SUCCESS
+                    }
+                    Ok(outcome) => {
+                        println!("temper replay {actor}: {outcome}");
+                        ExitCode::from(1)
+                    }
+                    Err(e) => {
+                        eprintln!("temper replay {actor}: {e}");
+                        ExitCode::from(2)
+                    }
+                },
+            )
         }
         Command::Record {
             action: RecordAction::Info { file },

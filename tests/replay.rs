@@ -2,7 +2,8 @@
 //! perception, grasp planning and the S1 learner, each a real `temper actor` process in a
 //! fresh domain, give byte-identical outputs; one flipped byte in a recorded depth frame gives
 //! a different percept, reported with its trace id; a recording with a message cut out is
-//! refused before any actor starts.
+//! refused before any actor starts. The arm driver replays byte-identical too, and
+//! `--rate 1 --loop` replays pass after pass at the recorded pace until Ctrl-C.
 
 mod common;
 
@@ -113,20 +114,77 @@ fn rewrite(src: &Path, dst: &Path, mut edit: impl FnMut(&mut Message) -> bool) {
 fn recorded_runs_replay_byte_identical_a_flipped_byte_differs_and_a_gap_is_refused() {
     let (dir, s0, s1) = recorded();
     identical(&s0, &s1);
+    loops_at_the_recorded_pace_until_ctrl_c(&s1);
     a_flipped_byte_is_reported(&dir, &s0);
     a_gap_is_refused(&dir, &s0);
     frames_play_into_a_live_rig(&s0);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Perception, grasp planning and the S1 learner give byte-identical outputs.
+/// Perception, grasp planning, the S1 learner and the arm driver give byte-identical outputs.
 fn identical(s0: &Path, s1: &Path) {
-    for (file, actor) in [(s0, "perception"), (s0, "grasp-planning"), (s1, "learner")] {
+    for (file, actor) in [
+        (s0, "perception"),
+        (s0, "grasp-planning"),
+        (s1, "learner"),
+        (s0, "arm-driver"),
+    ] {
         let (code, stdout, stderr) = replay(file, actor);
         assert_eq!(code, Some(0), "{actor}: {stdout}{stderr}");
         assert!(stdout.contains("byte-identical"), "{actor}: {stdout}");
         // Something was compared: the outputs count is in the line.
         assert!(!stdout.contains(" 0 outputs"), "{actor}: {stdout}");
+    }
+}
+
+/// `--rate 1 --loop`: pass after pass byte-identical, none faster than the recording, until
+/// Ctrl-C ends the replay cleanly with the passes it finished.
+fn loops_at_the_recorded_pace_until_ctrl_c(s1: &Path) {
+    let mut cmd = temper();
+    cmd.arg("replay")
+        .arg(s1)
+        .args(["--actor", "learner", "--rate", "1", "--loop"])
+        .stdout(std::process::Stdio::piped());
+    let mut replay = Guard::spawn(cmd);
+    let stdout = replay.child.stdout.take().unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        for line in std::io::BufRead::lines(std::io::BufReader::new(stdout)) {
+            if tx.send(line.unwrap()).is_err() {
+                break;
+            }
+        }
+    });
+    let mut passes = Vec::new();
+    while passes.len() < 2 {
+        let line = rx
+            .recv_timeout(Duration::from_secs(120))
+            .expect("two passes within the limit");
+        if line.contains(": pass ") {
+            passes.push(line);
+        }
+    }
+    replay.signal(libc::SIGINT);
+    let status = replay.wait_for(Duration::from_secs(60));
+    assert!(status.success(), "{status:?}");
+    let rest: Vec<String> = rx.iter().collect();
+    let last = rest.last().expect("a closing line");
+    assert!(last.contains("byte-identical"), "{rest:?}");
+    let counted: usize = last
+        .split(", ")
+        .last()
+        .and_then(|t| t.split(' ').next())
+        .and_then(|n| n.parse().ok())
+        .unwrap_or_else(|| panic!("no pass count in {last}"));
+    assert!(counted >= 2, "{last}");
+    // "… in 1.234 s (recorded: 1.200 s)": paced, so never faster than the recording.
+    for line in &passes {
+        let secs = |after: &str| -> f64 {
+            let from = line.find(after).unwrap() + after.len();
+            line[from..].split(' ').next().unwrap().parse().unwrap()
+        };
+        let (took, recorded) = (secs(" in "), secs("(recorded: "));
+        assert!(recorded > 0.0 && took >= recorded, "{line}");
     }
 }
 

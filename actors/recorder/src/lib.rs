@@ -19,7 +19,7 @@ pub mod record;
 pub mod replay;
 pub mod topics;
 
-use std::sync::atomic::{AtomicI32, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicI32, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, mpsc};
 use std::time::{Duration, Instant};
 
@@ -43,34 +43,46 @@ const BUSY_PASS: usize = 32;
 const FLUSH_EVERY: Duration = Duration::from_secs(1);
 /// Batches queued for the writer before the tapping thread waits for it.
 const QUEUED_BATCHES: usize = 4096;
+/// Bytes waiting for the writer beyond which it stops yielding to the rig.
+const BEHIND: usize = 64 << 20;
+/// Bytes waiting below which it yields again.
+const CAUGHT_UP: usize = 8 << 20;
+/// The age of the oldest batch waiting for the writer beyond which it stops yielding (what
+/// a crash would lose stays near the flush interval).
+const LATE: Duration = Duration::from_millis(250);
+/// The age below which it yields again.
+const ON_TIME: Duration = Duration::from_millis(50);
 
 /// Runs the recorder of one rig until shutdown.
+///
+/// The tapping thread only copies each sample out of shared memory, at the normal priority:
+/// a tap's queue is short, and a starved tapping thread would lose samples. The writer (views,
+/// compression, the files) runs at `SCHED_IDLE` while it keeps up, so it takes only a core no
+/// rig actor wants and a waking actor preempts it at once; it is raised to the normal
+/// priority while more than [`BEHIND`] bytes, or a batch older than [`LATE`], wait for it,
+/// and when the recorder stops. A busy machine never starves it.
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: RecorderConfig = args.parse_config()?;
     cfg.validate()?;
     let actor = Actor::start(ActorKind::Recorder, args)?;
     let mut sources = topics::sources(&actor, |p| cfg.keeps_topic(p))?;
     let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
-    let backlog = Arc::new(AtomicUsize::new(0));
+    let mut backlog = Backlog::default();
     let writer_tid = Arc::new(AtomicI32::new(0));
     let rig = actor.rig().to_string();
     let writer = std::thread::Builder::new()
         .name("recorder-writer".into())
         .spawn({
-            let (backlog, tid) = (backlog.clone(), writer_tid.clone());
+            let (written, tid) = (backlog.written.clone(), writer_tid.clone());
             move || {
-                // SAFETY: gettid(2) has no preconditions.
-                tid.store(unsafe { libc::gettid() }, Ordering::Relaxed);
-                write_all(Recording::new(&rig, cfg), rx, &backlog)
+                tid.store(gettid(), Ordering::Relaxed);
+                write_all(Recording::new(&rig, cfg), rx, &written)
             }
         })?;
-    let mut priority = Priority {
-        tid: writer_tid,
-        idle: false,
-    };
+    let mut writer_priority = Priority::of(writer_tid);
     let mut attached = vec![false; sources.len()];
+    let mut pending: Vec<Captured> = Vec::new();
     let mut looked = Instant::now() - ATTACH_EVERY;
-    let mut writing = true;
     loop {
         let last = actor.shutdown_requested();
         if looked.elapsed() >= ATTACH_EVERY {
@@ -81,22 +93,34 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 }
             }
         }
-        let mut batch = Vec::new();
+        // Everything sent before this pass began is read by its end (each tap is drained once
+        // in the pass): that much goes to the writer, in send order, so a run's `Started`
+        // comes before its first request whatever tap each was read from. The rest waits for
+        // the next pass.
+        let began = temper_runtime::now_ns();
+        let before = pending.len();
         for s in &mut sources {
-            s.drain(&mut batch)?;
+            s.drain(&mut pending)?;
         }
-        let pass = batch.len();
-        if !batch.is_empty() && writing {
-            // In send order, so a run's `Started` comes before its first request.
-            batch.sort_by_key(|c| c.stamp_ns);
-            priority.follow(backlog.fetch_add(1, Ordering::Relaxed) + 1);
-            writing = tx.send(batch).is_ok();
-            if !writing {
-                // Kept open while idle: a sample of a publisher gone before the orchestrator
-                // connected to it would never arrive.
-                let _told = stopped(&actor, &writer_error(writer)?);
-                return idle_until_shutdown(&actor);
+        let pass = pending.len() - before;
+        pending.sort_by_key(|c| c.stamp_ns);
+        let ready = pending.partition_point(|c| c.stamp_ns < began || last);
+        if ready > 0 {
+            let batch: Vec<Captured> = pending.drain(..ready).collect();
+            let bytes: usize = batch.iter().map(|c| c.raw.len()).sum();
+            let (waiting, oldest) = backlog.queued(bytes);
+            if waiting > BEHIND || oldest > LATE {
+                writer_priority.set(false);
+            } else if waiting < CAUGHT_UP && oldest < ON_TIME {
+                writer_priority.set(true);
             }
+            if tx.send(batch).is_err() {
+                return writer_stopped(&actor, writer);
+            }
+        }
+        // A failed write ends the writer: said at once, not with the next batch.
+        if writer.is_finished() {
+            return writer_stopped(&actor, writer);
         }
         actor.heartbeat();
         if last {
@@ -109,7 +133,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         }
     }
     // The rig stops: nothing to yield to any more, and the files must be finished in time.
-    priority.set(false);
+    writer_priority.set(false);
     drop(tx);
     match writer.join() {
         Ok(Ok(())) => Ok(()),
@@ -123,52 +147,89 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     }
 }
 
-/// The writer's priority, set by the tapping thread (whose work is small, at the normal
-/// priority): `SCHED_IDLE` while the writer keeps up, so it runs only on a core no rig actor
-/// wants and a waking actor preempts it at once; the normal priority while more than
-/// [`BEHIND`] batches wait, and when the recorder stops, so a busy machine never starves it.
+/// What waits for the writer, as the tapping thread sees it.
+#[derive(Default)]
+struct Backlog {
+    /// Batches and bytes the writer has written (it counts them).
+    written: Arc<Written>,
+    /// Batches queued.
+    queued: u64,
+    /// Each waiting batch: its number and when it was queued.
+    waiting: std::collections::VecDeque<(u64, Instant)>,
+    /// Bytes queued.
+    bytes: usize,
+}
+
+/// The writer's count of what it has written.
+#[derive(Default)]
+struct Written {
+    batches: AtomicU64,
+    bytes: AtomicUsize,
+}
+
+impl Backlog {
+    /// A batch of `bytes` is queued; returns the bytes waiting and the oldest batch's age.
+    fn queued(&mut self, bytes: usize) -> (usize, Duration) {
+        self.queued += 1;
+        self.bytes += bytes;
+        let now = Instant::now();
+        self.waiting.push_back((self.queued, now));
+        let written = self.written.batches.load(Ordering::Relaxed);
+        while self.waiting.front().is_some_and(|w| w.0 <= written) {
+            self.waiting.pop_front();
+        }
+        let waiting = self.bytes - self.written.bytes.load(Ordering::Relaxed);
+        let oldest = self.waiting.front().map_or(Duration::ZERO, |w| now - w.1);
+        (waiting, oldest)
+    }
+}
+
+/// The calling thread's id.
+fn gettid() -> i32 {
+    // SAFETY: gettid(2) has no preconditions.
+    unsafe { libc::gettid() }
+}
+
+/// A thread's scheduling class: `SCHED_IDLE` (it runs only on a core nothing else wants) or
+/// the normal one.
 struct Priority {
-    /// The writer thread's id (0 until it has started).
+    /// The thread's id (0 until it has started).
     tid: Arc<AtomicI32>,
     idle: bool,
 }
 
-/// Batches waiting beyond which the writer stops yielding to the rig.
-const BEHIND: usize = 256;
-/// Batches waiting below which it yields again.
-const CAUGHT_UP: usize = 16;
-
 impl Priority {
+    /// A thread at the normal priority.
+    fn of(tid: Arc<AtomicI32>) -> Self {
+        Self { tid, idle: false }
+    }
+
     fn set(&mut self, idle: bool) {
         let tid = self.tid.load(Ordering::Relaxed);
         if self.idle == idle || tid == 0 {
             return;
         }
         self.idle = idle;
-        let policy = if idle {
-            libc::SCHED_IDLE
-        } else {
-            libc::SCHED_OTHER
-        };
-        let param = libc::sched_param { sched_priority: 0 };
-        // SAFETY: sched_setscheduler(2) on a thread of this process with a valid parameter;
-        // moving between SCHED_OTHER and SCHED_IDLE needs no privilege.
-        if unsafe { libc::sched_setscheduler(tid, policy, &param) } != 0 {
-            tracing::warn!(
-                "the recorder's writer cannot change its priority: {}",
-                std::io::Error::last_os_error()
-            );
+        if let Err(e) = set_idle(tid, idle) {
+            tracing::warn!("a recorder thread cannot change its priority: {e}");
         }
     }
+}
 
-    /// Follows the backlog of `waiting` batches.
-    fn follow(&mut self, waiting: usize) {
-        if waiting > BEHIND {
-            self.set(false);
-        } else if waiting < CAUGHT_UP {
-            self.set(true);
-        }
+/// Moves thread `tid` to `SCHED_IDLE` or back to `SCHED_OTHER`.
+fn set_idle(tid: i32, idle: bool) -> std::io::Result<()> {
+    let policy = if idle {
+        libc::SCHED_IDLE
+    } else {
+        libc::SCHED_OTHER
+    };
+    let param = libc::sched_param { sched_priority: 0 };
+    // SAFETY: sched_setscheduler(2) on a thread of this process with a valid parameter; moving
+    // between SCHED_OTHER and SCHED_IDLE needs no privilege.
+    if unsafe { libc::sched_setscheduler(tid, policy, &param) } != 0 {
+        return Err(std::io::Error::last_os_error());
     }
+    Ok(())
 }
 
 /// The writer thread: takes batches until the tapping thread hangs up, flushing once a
@@ -176,14 +237,16 @@ impl Priority {
 fn write_all(
     mut rec: Recording,
     rx: mpsc::Receiver<Vec<Captured>>,
-    backlog: &AtomicUsize,
+    written: &Written,
 ) -> Result<(), String> {
     let mut flushed = Instant::now();
     loop {
         match rx.recv_timeout(FLUSH_EVERY) {
             Ok(batch) => {
-                backlog.fetch_sub(1, Ordering::Relaxed);
+                let bytes: usize = batch.iter().map(|c| c.raw.len()).sum();
                 rec.take(batch).map_err(|e| e.to_string())?;
+                written.bytes.fetch_add(bytes, Ordering::Relaxed);
+                written.batches.fetch_add(1, Ordering::Relaxed);
             }
             Err(mpsc::RecvTimeoutError::Timeout) => {}
             Err(mpsc::RecvTimeoutError::Disconnected) => break,
@@ -194,6 +257,17 @@ fn write_all(
         }
     }
     rec.finish().map_err(|e| e.to_string())
+}
+
+/// The writer ended before the stop (a write failed): says why, then idles until shutdown.
+fn writer_stopped(
+    actor: &Actor,
+    writer: std::thread::JoinHandle<Result<(), String>>,
+) -> anyhow::Result<()> {
+    // Kept open while idle: a sample of a publisher gone before the orchestrator connected to
+    // it would never arrive.
+    let _told = stopped(actor, &writer_error(writer)?);
+    idle_until_shutdown(actor)
 }
 
 fn writer_error(writer: std::thread::JoinHandle<Result<(), String>>) -> anyhow::Result<String> {

@@ -16,7 +16,7 @@ use temper_protocol::control::Report;
 use temper_recording::{ChannelId, ChannelKind, FoxgloveSchema, RecordingError, Writer, foxglove};
 
 use crate::config::RecorderConfig;
-use crate::topics::{Captured, REPORTS_PATH, View};
+use crate::topics::{Captured, REPORTS_PATH, View, points_of, slice_parts};
 
 /// A JSON schema that admits any object (Foxglove plots any numeric field of it).
 const ANY_OBJECT: &str = r#"{"type":"object"}"#;
@@ -41,9 +41,20 @@ pub fn run_file(dir: &Path, run_id: &str) -> PathBuf {
     dir.join(format!("{run_id}.mcap"))
 }
 
+/// Which of a path's channels: its exact bytes, its view, or a second view (the camera's
+/// transform beside a depth frame, the tool pose beside an arm status).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+enum Slot {
+    Raw,
+    View,
+    Extra,
+}
+
 struct RunFile {
     writer: Writer,
-    channels: HashMap<String, ChannelId>,
+    /// The channels made so far, by path and slot (a message's channel is found without
+    /// building its topic's name).
+    channels: HashMap<(&'static str, Slot), ChannelId>,
     seq: HashMap<&'static str, u32>,
     recorded: BTreeMap<&'static str, u64>,
     lost: BTreeMap<&'static str, u64>,
@@ -52,24 +63,31 @@ struct RunFile {
 }
 
 impl RunFile {
-    fn channel(&mut self, topic: &str, kind: ChannelKind<'_>) -> Result<ChannelId, RecordingError> {
-        if let Some(&id) = self.channels.get(topic) {
+    /// Channel `slot` of `path`, made by `make` on first use.
+    fn channel(
+        &mut self,
+        path: &'static str,
+        slot: Slot,
+        make: impl FnOnce(&mut Writer) -> Result<ChannelId, RecordingError>,
+    ) -> Result<ChannelId, RecordingError> {
+        if let Some(&id) = self.channels.get(&(path, slot)) {
             return Ok(id);
         }
-        let id = self.writer.channel(topic, kind)?;
-        self.channels.insert(topic.to_string(), id);
+        let id = make(&mut self.writer)?;
+        self.channels.insert((path, slot), id);
         Ok(id)
     }
 
+    /// Writes `data` on channel `slot` of `c`'s path (made by `make` on first use).
     fn put(
         &mut self,
-        topic: &str,
-        kind: ChannelKind<'_>,
-        seq: u32,
+        slot: Slot,
         c: &Captured,
+        seq: u32,
         data: &[u8],
+        make: impl FnOnce(&mut Writer) -> Result<ChannelId, RecordingError>,
     ) -> Result<(), RecordingError> {
-        let id = self.channel(topic, kind)?;
+        let id = self.channel(c.path, slot, make)?;
         self.writer.write(id, seq, c.read_ns, c.stamp_ns, data)
     }
 
@@ -83,50 +101,75 @@ impl RunFile {
         if gap > 0 {
             *self.lost.entry(c.path).or_default() += gap;
         }
-        let raw_topic = format!("{}{}", temper_recording::RAW_PREFIX, c.path);
         let raw = ChannelKind::Raw {
             type_name: c.type_name,
             fields: c.fields,
         };
-        self.put(&raw_topic, raw, seq, c, &c.raw)?;
+        self.put(Slot::Raw, c, seq, &c.raw, |w| {
+            w.channel(&format!("{}{}", temper_recording::RAW_PREFIX, c.path), raw)
+        })?;
+        let foxglove =
+            |schema| move |w: &mut Writer| w.channel(c.path, ChannelKind::Foxglove(schema));
         match &c.view {
             View::Fields(json_of) => {
                 let value = json_of(&c.raw).unwrap_or(Value::Null);
-                // Its own schema name: the exact bytes' schema has the type's name.
-                let schema_name = format!("{}.json", c.type_name);
-                let kind = ChannelKind::Json {
-                    schema_name: &schema_name,
-                    json_schema: ANY_OBJECT,
-                };
-                self.put(c.path, kind, seq, c, &to_json(&value))?;
+                self.put(Slot::View, c, seq, &to_json(&value), |w| {
+                    // Its own schema name: the exact bytes' schema has the type's name.
+                    let schema_name = format!("{}.json", c.type_name);
+                    w.channel(c.path, json_kind(&schema_name))
+                })?;
                 if let Some(pose) = tool_pose(c.path, &value) {
                     let data = foxglove::pose_in_frame(c.stamp_ns, "world", pose);
                     let kind = ChannelKind::Foxglove(FoxgloveSchema::PoseInFrame);
-                    self.put("arm/tool_pose", kind, seq, c, &data)?;
+                    self.put(Slot::Extra, c, seq, &data, |w| {
+                        w.channel("arm/tool_pose", kind)
+                    })?;
                 }
             }
-            View::Depth { header, depth_m } => {
-                let data =
-                    foxglove::raw_image(c.stamp_ns, "camera", header.width, header.height, depth_m);
-                let kind = ChannelKind::Foxglove(FoxgloveSchema::RawImage);
-                self.put(c.path, kind, seq, c, &data)?;
+            View::Depth => {
+                // The exact bytes were made by the tapping thread: always a header and points.
+                let Some((header, points)) = slice_parts(&c.raw) else {
+                    return Ok(());
+                };
+                let depth_m: Vec<f32> = points_of(points).map(|p| p[2]).collect();
+                let data = foxglove::raw_image(
+                    c.stamp_ns,
+                    "camera",
+                    header.width,
+                    header.height,
+                    &depth_m,
+                );
+                self.put(
+                    Slot::View,
+                    c,
+                    seq,
+                    &data,
+                    foxglove(FoxgloveSchema::RawImage),
+                )?;
                 let data =
                     foxglove::frame_transform(c.stamp_ns, "world", "camera", header.camera_pose);
                 let kind = ChannelKind::Foxglove(FoxgloveSchema::FrameTransform);
-                self.put("tf/camera", kind, seq, c, &data)?;
+                self.put(Slot::Extra, c, seq, &data, |w| w.channel("tf/camera", kind))?;
             }
-            View::Cloud(points) => {
+            View::Cloud => {
+                let Some((_, points)) = slice_parts(&c.raw) else {
+                    return Ok(());
+                };
+                let points: Vec<[f32; 3]> = points_of(points).collect();
                 let identity = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0];
-                let data = foxglove::point_cloud(c.stamp_ns, "table", identity, points);
-                let kind = ChannelKind::Foxglove(FoxgloveSchema::PointCloud);
-                self.put(c.path, kind, seq, c, &data)?;
+                let data = foxglove::point_cloud(c.stamp_ns, "table", identity, &points);
+                self.put(
+                    Slot::View,
+                    c,
+                    seq,
+                    &data,
+                    foxglove(FoxgloveSchema::PointCloud),
+                )?;
             }
             View::Report(_, value) => {
-                let kind = ChannelKind::Json {
-                    schema_name: "temper::Report",
-                    json_schema: ANY_OBJECT,
-                };
-                self.put(c.path, kind, seq, c, &to_json(value))?;
+                self.put(Slot::View, c, seq, &to_json(value), |w| {
+                    w.channel(c.path, json_kind("temper::Report"))
+                })?;
             }
         }
         Ok(())
@@ -137,11 +180,9 @@ impl RunFile {
     }
 
     fn flush(&mut self, now_ns: u64) -> Result<(), RecordingError> {
-        let kind = ChannelKind::Json {
-            schema_name: "temper::RecorderStats",
-            json_schema: ANY_OBJECT,
-        };
-        let id = self.channel(STATS_TOPIC, kind)?;
+        let id = self.channel(STATS_TOPIC, Slot::View, |w| {
+            w.channel(STATS_TOPIC, json_kind("temper::RecorderStats"))
+        })?;
         let data = to_json(&self.counts());
         self.writer.write(id, 0, now_ns, now_ns, &data)?;
         self.writer.flush()
@@ -157,6 +198,14 @@ impl RunFile {
         }
         self.writer.metadata(COUNTS_METADATA, &map)?;
         self.writer.finish()
+    }
+}
+
+/// A JSON channel of schema `schema_name`, which admits any object.
+fn json_kind(schema_name: &str) -> ChannelKind<'_> {
+    ChannelKind::Json {
+        schema_name,
+        json_schema: ANY_OBJECT,
     }
 }
 
@@ -409,5 +458,146 @@ impl Recording {
             }
         }
         first
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use temper_protocol::control::{CoinEnding, EpisodeRecord, Phase};
+
+    const COMMAND: &str = temper_protocol::gripper::GripperCommandTopic::PATH;
+
+    fn captured(path: &'static str, sent: u64, stamp_ns: u64, view: View) -> Captured {
+        Captured {
+            path,
+            type_name: "test",
+            fields: "",
+            publisher: 1,
+            sent,
+            stamp_ns,
+            read_ns: stamp_ns,
+            raw: stamp_ns.to_le_bytes().to_vec(),
+            view,
+            learner_config: None,
+        }
+    }
+
+    /// A gripper command sent at `stamp_ns`, its publisher's `sent`-th.
+    fn command(sent: u64, stamp_ns: u64) -> Captured {
+        captured(
+            COMMAND,
+            sent,
+            stamp_ns,
+            View::Fields(|_| Some(json!({"n": 1}))),
+        )
+    }
+
+    fn report(sent: u64, stamp_ns: u64, r: Report) -> Captured {
+        let json = serde_json::to_value(&r).unwrap();
+        let mut c = captured(REPORTS_PATH, sent, stamp_ns, View::Report(Some(r), json));
+        c.publisher = 2;
+        c
+    }
+
+    fn episode(n: u32) -> Report {
+        Report::Episode(EpisodeRecord {
+            run_id: "run".into(),
+            episode: n,
+            phase: Phase::Train,
+            seed: 0,
+            actions: 0,
+            clamped: 0,
+            episode_return: 0.0,
+            ending: CoinEnding::ClosedCoinGone,
+            grasp_time_s: 0.0,
+            malformed_datagrams: 0,
+        })
+    }
+
+    /// A self-test, then a run of three episodes with commands between its reports, and a
+    /// command sent before the run's end but read after it; returns the stamps recorded on
+    /// the command's exact-bytes channel and the file's counts.
+    fn record(trials: Option<[u32; 2]>) -> (Vec<u64>, BTreeMap<String, String>) {
+        let dir = std::env::temp_dir().join(format!(
+            "temper-recording-{}-{}",
+            std::process::id(),
+            trials.is_some()
+        ));
+        let _ = std::fs::remove_dir_all(&dir);
+        let cfg = RecorderConfig {
+            dir: dir.clone(),
+            trials,
+            ..RecorderConfig::default()
+        };
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut rec = Recording::new("rig0", cfg);
+        let self_test = Report::SelfTest {
+            rig: "rig0".into(),
+            passed: true,
+            detail: String::new(),
+        };
+        let started = Report::Started {
+            run_id: "run".into(),
+            pid: 1,
+        };
+        let finished = Report::Finished {
+            run_id: "run".into(),
+            episodes: 3,
+        };
+        rec.take(vec![
+            report(1, 10, self_test),
+            // Sent during the self-test, read after its end: the self-test's.
+            command(1, 5),
+            // The learner's first request, before its `Started`: the run's.
+            command(2, 20),
+            report(2, 30, started),
+            command(3, 40),
+            report(3, 50, episode(0)),
+            // Two commands missed here: publisher count 4 and 5.
+            command(6, 60),
+            command(7, 70),
+            report(4, 80, episode(1)),
+            command(8, 90),
+            report(5, 100, episode(2)),
+            report(6, 110, finished),
+            // Sent before the end, read after.
+            command(9, 105),
+            // Sent after the end: no run's.
+            command(10, 120),
+        ])
+        .unwrap();
+        rec.finish().unwrap();
+        let file = temper_recording::read(&run_file(&dir, "run")).unwrap();
+        let _ = std::fs::remove_dir_all(&dir);
+        let raw = format!("{}{COMMAND}", temper_recording::RAW_PREFIX);
+        let stamps = file
+            .messages
+            .iter()
+            .filter(|m| m.topic == raw)
+            .map(|m| u64::from_le_bytes(m.data[..8].try_into().unwrap()))
+            .collect();
+        (stamps, file.metadata[COUNTS_METADATA].clone())
+    }
+
+    #[test]
+    fn a_run_keeps_what_its_learner_sent_before_it_started_and_after_it_ended_never_a_self_tests() {
+        let (stamps, counts) = record(None);
+        assert_eq!(stamps, vec![20, 40, 60, 70, 90, 105]);
+        assert_eq!(counts["recorded.gripper/command"], "6");
+        assert_eq!(counts["lost.gripper/command"], "2");
+        assert_eq!(counts["recorded.learner/reports"], "5");
+    }
+
+    #[test]
+    fn a_trial_filter_keeps_only_the_messages_of_its_trials() {
+        // Episode 2 of 3 (1-based): the commands between the first and second records.
+        let (stamps, counts) = record(Some([2, 2]));
+        assert_eq!(stamps, vec![60, 70]);
+        assert_eq!(counts["recorded.gripper/command"], "2");
+        // The lost count comes with the message after the gap, which is kept.
+        assert_eq!(counts["lost.gripper/command"], "2");
+        // Started, episode 2's record, Finished.
+        assert_eq!(counts["recorded.learner/reports"], "3");
     }
 }

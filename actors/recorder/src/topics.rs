@@ -59,15 +59,11 @@ pub const PATHS: &[&str] = &[
 pub enum View {
     /// The payload's fields as JSON (decoded from the exact bytes when written).
     Fields(fn(&[u8]) -> Option<serde_json::Value>),
-    /// A depth frame: `foxglove.RawImage` of the points' z, and the camera's mount.
-    Depth {
-        /// The frame's header.
-        header: FrameHeader,
-        /// z of each point, row-major, m.
-        depth_m: Vec<f32>,
-    },
-    /// An edge cloud in the table frame: `foxglove.PointCloud`.
-    Cloud(Vec<[f32; 3]>),
+    /// A depth frame: `foxglove.RawImage` of the points' z, and the camera's mount (made
+    /// from the exact bytes when written).
+    Depth,
+    /// An edge cloud in the table frame: `foxglove.PointCloud` (made from the exact bytes).
+    Cloud,
     /// A learner report, decoded (`None`: it did not decode), and as JSON: the trial's
     /// decision, or what was wrong with it.
     Report(Option<temper_protocol::control::Report>, serde_json::Value),
@@ -150,6 +146,27 @@ where
 pub const SLICE_FIELDS: &str =
     "header: FrameHeader; points: [[f32; 3]; width × height, or the rest of the message]; ";
 
+/// The wire length of a [`FrameHeader`], which leads a slice's exact bytes.
+pub const FRAME_HEADER_BYTES: usize = 136;
+
+/// A slice's exact bytes split into its header and its points' bytes (12 a point, x, y, z
+/// little-endian); `None` when they are not a header and whole points.
+pub fn slice_parts(raw: &[u8]) -> Option<(FrameHeader, &[u8])> {
+    if raw.len() < FRAME_HEADER_BYTES || !(raw.len() - FRAME_HEADER_BYTES).is_multiple_of(12) {
+        return None;
+    }
+    let header = wire::from_bytes(&raw[..FRAME_HEADER_BYTES]).ok()?;
+    Some((header, &raw[FRAME_HEADER_BYTES..]))
+}
+
+/// The points of a slice's points' bytes, each x, y, z.
+pub fn points_of(bytes: &[u8]) -> impl Iterator<Item = [f32; 3]> + '_ {
+    let f = |b: &[u8]| f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+    bytes
+        .chunks_exact(12)
+        .map(move |p| [f(&p[..4]), f(&p[4..8]), f(&p[8..])])
+}
+
 /// The exact bytes of a slice sample: its header's wire bytes, then every point's x, y, z.
 pub fn slice_bytes(header: &FrameHeader, points: &[[f32; 3]]) -> Vec<u8> {
     let mut raw = wire::to_bytes(header);
@@ -180,18 +197,11 @@ impl Source for Slices {
     }
     fn drain(&mut self, out: &mut Vec<Captured>) -> Result<(), RuntimeError> {
         while let Some((publisher, slice)) = self.tap.try_recv()? {
+            // One copy out of shared memory; the views are the writer's work.
             let header = *slice.header();
-            let points = slice.points();
-            let raw = slice_bytes(&header, points);
-            let view = if self.depth {
-                View::Depth {
-                    header,
-                    depth_m: points.iter().map(|p| p[2]).collect(),
-                }
-            } else {
-                View::Cloud(points.to_vec())
-            };
+            let raw = slice_bytes(&header, slice.points());
             drop(slice);
+            let view = if self.depth { View::Depth } else { View::Cloud };
             out.push(Captured {
                 path: self.path,
                 type_name: "temper::FrameSlice",

@@ -16,6 +16,11 @@ use mcap::records::{MessageHeader, Metadata};
 use mcap::{McapError, WriteOptions};
 
 use crate::channel::{ChannelId, ChannelKind, Compression};
+
+/// zstd's level: 1, its fastest standard level (rosbag2's zstd default too). Against the
+/// library's default of 3 it compresses a recorded depth frame about twice as fast, into a
+/// file some 10 % larger: a recorder shares its cores with the rig it records.
+const ZSTD_LEVEL: u32 = 1;
 use crate::error::RecordingError;
 
 /// The largest chunk size [`Writer::create`] accepts: a chunk is buffered whole in memory,
@@ -90,6 +95,10 @@ impl Writer {
                 Compression::None => None,
                 Compression::Lz4 => Some(mcap::Compression::Lz4),
                 Compression::Zstd => Some(mcap::Compression::Zstd),
+            })
+            .compression_level(match compression {
+                Compression::Zstd => ZSTD_LEVEL,
+                Compression::None | Compression::Lz4 => 0,
             })
             .chunk_size(Some(chunk_size))
             .disable_seeking(true)

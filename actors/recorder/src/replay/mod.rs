@@ -15,6 +15,7 @@ pub mod into;
 pub mod ports;
 mod script;
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -49,6 +50,9 @@ pub enum ReplayError {
     /// Shared memory or a service failed.
     #[error("replay channels: {0}")]
     Ipc(String),
+    /// Ctrl-C came before the first pass ended.
+    #[error("interrupted before the first pass ended")]
+    Interrupted,
     /// The actor process failed.
     #[error("the {kind} under replay: {problem}")]
     Actor {
@@ -87,6 +91,35 @@ pub struct Difference {
     pub trace_id: u64,
     /// The fields that differ: `path: recorded → replayed`.
     pub fields: Vec<String>,
+}
+
+/// One pass that ended byte-identical.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Pass {
+    /// Its number, from 1.
+    pub number: usize,
+    /// Inputs fed.
+    pub inputs: usize,
+    /// Outputs compared.
+    pub outputs: usize,
+    /// How long it took.
+    pub took: Duration,
+    /// The recorded time from its first message to its last input (what `--rate` paces).
+    pub recorded: Duration,
+}
+
+impl std::fmt::Display for Pass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "pass {}: byte-identical, {} outputs from {} inputs in {:.3} s (recorded: {:.3} s)",
+            self.number,
+            self.outputs,
+            self.inputs,
+            self.took.as_secs_f64(),
+            self.recorded.as_secs_f64()
+        )
+    }
 }
 
 /// What a replay found.
@@ -201,14 +234,19 @@ impl Drop for ActorProcess {
     }
 }
 
-/// Replays `opts.actor` from `opts.file`.
-pub fn replay(opts: &ReplayOptions) -> Result<Outcome, ReplayError> {
+/// Replays `opts.actor` from `opts.file`; `each_pass` hears of every pass that ended
+/// byte-identical. With `opts.repeat` it goes on until Ctrl-C (a pass cut short by it is not
+/// counted) or a difference.
+pub fn replay(
+    opts: &ReplayOptions,
+    each_pass: &mut dyn FnMut(&Pass),
+) -> Result<Outcome, ReplayError> {
     let recording =
         temper_recording::read(&opts.file).map_err(|e| ReplayError::Recording(e.to_string()))?;
     let script = Script::plan(&recording, opts.actor)?;
     let domain = Domain::for_this_process("replay").map_err(|e| ReplayError::Ipc(e.to_string()))?;
     let _ = domain.remove_leftovers();
-    let result = run_passes(opts, &script, &domain);
+    let result = run_passes(opts, &script, &domain, each_pass);
     let _ = domain.remove_leftovers();
     result
 }
@@ -217,37 +255,60 @@ fn run_passes(
     opts: &ReplayOptions,
     script: &Script,
     domain: &Domain,
+    each_pass: &mut dyn FnMut(&Pass),
 ) -> Result<Outcome, ReplayError> {
     let args = ActorArgs::new(domain.prefix(), &script.rig);
     let node =
         Actor::start(ActorKind::Recorder, &args).map_err(|e| ReplayError::Ipc(e.to_string()))?;
-    let mut passes = 0;
+    // What `--rate` paces: from the first message to the last input.
+    let last_input = script.steps.iter().rev().find(|s| s.input);
+    let recorded = match (script.steps.first(), last_input) {
+        (Some(a), Some(b)) => Duration::from_nanos(b.publish_ns.saturating_sub(a.publish_ns)),
+        _ => Duration::ZERO,
+    };
+    let mut last: Option<Pass> = None;
     loop {
+        let started = Instant::now();
         let outcome = one_pass(opts, script, &node, domain)?;
-        passes += 1;
         match outcome {
-            Outcome::Identical {
+            Some(Outcome::Identical {
                 inputs, outputs, ..
-            } => {
-                if !opts.repeat || node.shutdown_requested() {
-                    return Ok(Outcome::Identical {
-                        inputs,
-                        outputs,
-                        passes,
-                    });
+            }) => {
+                let pass = Pass {
+                    number: last.as_ref().map_or(1, |p| p.number + 1),
+                    inputs,
+                    outputs,
+                    took: started.elapsed(),
+                    recorded,
+                };
+                each_pass(&pass);
+                last = Some(pass);
+                if opts.repeat && !node.shutdown_requested() {
+                    continue;
                 }
             }
-            differs => return Ok(differs),
+            Some(differs) => return Ok(differs),
+            // Cut short by Ctrl-C.
+            None => {}
         }
+        return match last {
+            Some(p) => Ok(Outcome::Identical {
+                inputs: p.inputs,
+                outputs: p.outputs,
+                passes: p.number,
+            }),
+            None => Err(ReplayError::Interrupted),
+        };
     }
 }
 
+/// One pass over the script; `None` when Ctrl-C cut it short.
 fn one_pass(
     opts: &ReplayOptions,
     script: &Script,
     node: &Actor,
     domain: &Domain,
-) -> Result<Outcome, ReplayError> {
+) -> Result<Option<Outcome>, ReplayError> {
     let ports = script.open_ports(node)?;
     let mut actor = ActorProcess::start(
         &opts.exe,
@@ -261,10 +322,14 @@ fn one_pass(
     let (mut inputs, mut outputs) = (0, 0);
     let start = Instant::now();
     let first_ns = script.steps.first().map_or(0, |s| s.publish_ns);
+    // Per request port: each recorded `seq` and the replayed one (see `Script::echoes`).
+    let mut seqs: HashMap<usize, HashMap<u64, u64>> = HashMap::new();
+    let request_of = |reply: usize| script.echoes.iter().find(|e| e.0 == reply).map(|e| e.1);
+    let is_request = |port: usize| script.echoes.iter().any(|e| e.1 == port);
     for step in &script.steps {
         let port = &ports[step.port];
         if node.shutdown_requested() {
-            break;
+            return Ok(None);
         }
         if step.input {
             if !ready[step.port] {
@@ -278,7 +343,14 @@ fn one_pass(
                     std::thread::sleep(wait);
                 }
             }
-            port.send(&step.raw)?;
+            let seq = match request_of(step.port) {
+                Some(request) => {
+                    let recorded = port.recorded(&step.raw)?.seq;
+                    seqs.get(&request).and_then(|m| m.get(&recorded)).copied()
+                }
+                None => None,
+            };
+            port.send(&step.raw, seq)?;
             inputs += 1;
             continue;
         }
@@ -291,8 +363,11 @@ fn one_pass(
                 break m;
             }
             actor.check()?;
-            if waited.elapsed() >= opts.timeout || node.shutdown_requested() {
-                return Ok(Outcome::Differs(Difference {
+            if node.shutdown_requested() {
+                return Ok(None);
+            }
+            if waited.elapsed() >= opts.timeout {
+                return Ok(Some(Outcome::Differs(Difference {
                     topic: port.path().to_string(),
                     index,
                     trace_id: recorded.trace_id,
@@ -300,37 +375,45 @@ fn one_pass(
                         "missing: the actor sent nothing within {:?}",
                         opts.timeout
                     )],
-                }));
+                })));
             }
             node.heartbeat();
             std::thread::sleep(Duration::from_micros(100));
         };
         outputs += 1;
+        let (recorded, replayed) = if is_request(step.port) {
+            seqs.entry(step.port)
+                .or_default()
+                .insert(recorded.seq, replayed.seq);
+            (recorded.without_seq(), replayed.without_seq())
+        } else {
+            (recorded, replayed)
+        };
         if replayed.bytes != recorded.bytes {
-            return Ok(Outcome::Differs(Difference {
+            return Ok(Some(Outcome::Differs(Difference {
                 topic: port.path().to_string(),
                 index,
                 trace_id: recorded.trace_id,
                 fields: diff::fields(&recorded.json, &replayed.json, 8),
-            }));
+            })));
         }
     }
     // Anything more the actor sends is a message the recording does not have.
     std::thread::sleep(Duration::from_millis(200));
     for (i, port) in ports.iter().enumerate() {
         if let Some(extra) = port.recv()? {
-            return Ok(Outcome::Differs(Difference {
+            return Ok(Some(Outcome::Differs(Difference {
                 topic: port.path().to_string(),
                 index: seen[i],
                 trace_id: extra.trace_id,
                 fields: vec!["extra: the recording has no such message".into()],
-            }));
+            })));
         }
     }
     actor.stop();
-    Ok(Outcome::Identical {
+    Ok(Some(Outcome::Identical {
         inputs,
         outputs,
         passes: 1,
-    })
+    }))
 }

@@ -19,10 +19,8 @@ use temper_runtime::slice_channel::{EDGES_PATH, SliceReceiver, SliceSender};
 use temper_runtime::{Actor, ControlReceiver, Receiver, RuntimeError, Sender};
 
 use super::ReplayError;
-use crate::topics::{REPORTS_PATH, slice_bytes};
-
-/// The wire length of a [`FrameHeader`], which leads a slice's exact bytes.
-pub const FRAME_HEADER_BYTES: usize = 136;
+pub use crate::topics::FRAME_HEADER_BYTES;
+use crate::topics::{REPORTS_PATH, points_of, slice_bytes, slice_parts};
 
 /// A message in comparable form, and the same for people.
 pub struct Comparable {
@@ -32,14 +30,32 @@ pub struct Comparable {
     pub json: Value,
     /// Its trace id (0 for reports).
     pub trace_id: u64,
+    /// Its header's `seq` (0 for reports).
+    pub seq: u64,
+}
+
+impl Comparable {
+    /// The same with its header's `seq` cleared: a request's `seq` is its sender's own count,
+    /// which a fresh process starts anew (a typed payload's wire form begins with its
+    /// header, and the header with `seq`).
+    pub fn without_seq(mut self) -> Self {
+        if let Some(seq) = self.bytes.get_mut(..8) {
+            seq.fill(0);
+        }
+        if let Some(seq) = self.json.pointer_mut("/header/seq") {
+            *seq = Value::from(0);
+        }
+        self
+    }
 }
 
 /// One service of the replayed actor.
 pub trait Port {
     /// Its path below the rig.
     fn path(&self) -> &'static str;
-    /// An input: sends a recorded message (an output ignores it).
-    fn send(&self, _raw: &[u8]) -> Result<(), ReplayError> {
+    /// An input: sends a recorded message, with its header's `seq` replaced if given (an
+    /// output ignores it).
+    fn send(&self, _raw: &[u8], _seq: Option<u64>) -> Result<(), ReplayError> {
         Ok(())
     }
     /// An input: waits until the actor reads this service.
@@ -67,11 +83,12 @@ fn typed_comparable<P: Wire + Message>(mut msg: P) -> Comparable {
     let h = msg.header_mut();
     h.stamp_ns = 0;
     h.sent = 0;
-    let trace_id = h.trace_id;
+    let (trace_id, seq) = (h.trace_id, h.seq);
     Comparable {
         bytes: wire::to_bytes(&msg),
         json: msg.json(),
         trace_id,
+        seq,
     }
 }
 
@@ -112,8 +129,11 @@ where
     fn path(&self) -> &'static str {
         T::PATH
     }
-    fn send(&self, raw: &[u8]) -> Result<(), ReplayError> {
-        let msg: T::Payload = wire::from_bytes(raw).map_err(|e| bad(T::PATH, e))?;
+    fn send(&self, raw: &[u8], seq: Option<u64>) -> Result<(), ReplayError> {
+        let mut msg: T::Payload = wire::from_bytes(raw).map_err(|e| bad(T::PATH, e))?;
+        if let Some(seq) = seq {
+            msg.header_mut().seq = seq;
+        }
         self.0.send(msg).map_err(ipc)?;
         Ok(())
     }
@@ -142,20 +162,16 @@ where
 
 /// A slice's recorded bytes: its header and points.
 pub fn split_slice(path: &str, raw: &[u8]) -> Result<(FrameHeader, Vec<[f32; 3]>), ReplayError> {
-    if raw.len() < FRAME_HEADER_BYTES || !(raw.len() - FRAME_HEADER_BYTES).is_multiple_of(12) {
-        return Err(bad(
+    let (header, points) = slice_parts(raw).ok_or_else(|| {
+        bad(
             path,
-            format!("{} bytes are not a header and whole points", raw.len()),
-        ));
-    }
-    let header: FrameHeader =
-        wire::from_bytes(&raw[..FRAME_HEADER_BYTES]).map_err(|e| bad(path, e))?;
-    let mut rest = &raw[FRAME_HEADER_BYTES..];
-    let mut points = Vec::with_capacity(rest.len() / 12);
-    while !rest.is_empty() {
-        points.push(<[f32; 3]>::take(&mut rest).map_err(|e| bad(path, e))?);
-    }
-    Ok((header, points))
+            format!(
+                "{} bytes are not a frame header and whole points",
+                raw.len()
+            ),
+        )
+    })?;
+    Ok((header, points_of(points).collect()))
 }
 
 fn slice_comparable(mut header: FrameHeader, points: &[[f32; 3]]) -> Comparable {
@@ -167,6 +183,7 @@ fn slice_comparable(mut header: FrameHeader, points: &[[f32; 3]]) -> Comparable 
         bytes: slice_bytes(&header, points),
         json,
         trace_id: header.header.trace_id,
+        seq: header.header.seq,
     }
 }
 
@@ -191,7 +208,7 @@ impl Port for FramesIn {
     fn path(&self) -> &'static str {
         FRAME_PATH
     }
-    fn send(&self, raw: &[u8]) -> Result<(), ReplayError> {
+    fn send(&self, raw: &[u8], _seq: Option<u64>) -> Result<(), ReplayError> {
         let (header, points) = split_slice(FRAME_PATH, raw)?;
         if points.len() != header.width as usize * header.height as usize {
             return Err(bad(FRAME_PATH, "its points are not width × height"));
@@ -223,7 +240,7 @@ impl Port for EdgesIn {
     fn path(&self) -> &'static str {
         EDGES_PATH
     }
-    fn send(&self, raw: &[u8]) -> Result<(), ReplayError> {
+    fn send(&self, raw: &[u8], _seq: Option<u64>) -> Result<(), ReplayError> {
         let (header, points) = split_slice(EDGES_PATH, raw)?;
         self.0
             .send_with(header, points.len(), |i| points[i])
@@ -286,6 +303,7 @@ fn report_comparable(mut r: Report) -> Comparable {
         bytes: codec::encode(&r).unwrap_or_default(),
         json: serde_json::to_value(&r).unwrap_or_default(),
         trace_id: 0,
+        seq: 0,
     }
 }
 

@@ -52,6 +52,9 @@ pub struct Script {
     pub steps: Vec<Step>,
     /// The largest frame's points (for the frame service's memory).
     pub max_points: usize,
+    /// Each reply input that echoes the `seq` of a request output: (reply port, request
+    /// port).
+    pub echoes: Vec<(usize, usize)>,
 }
 
 /// The services of `kind` a replay can play: (path, input to the actor).
@@ -108,6 +111,21 @@ fn services(kind: ActorKind) -> Result<&'static [(&'static str, bool)], ReplayEr
             )));
         }
     })
+}
+
+/// The replies among `kind`'s inputs that echo the `seq` of its own requests: (reply,
+/// request). A driver counts its requests from its process's start, and the live one had
+/// served self-tests and earlier runs before the recording began; so the replay maps each
+/// recorded request's `seq` to the replayed one's, and sends the reply with it.
+fn echoes(kind: ActorKind) -> &'static [(&'static str, &'static str)] {
+    match kind {
+        ActorKind::GripperDriver => &[(GripperBusStateTopic::PATH, GripperBusWriteTopic::PATH)],
+        ActorKind::ArmDriver => &[
+            (SimArmStateTopic::PATH, SimArmCommandTopic::PATH),
+            (SimToolStateTopic::PATH, SimToolCommandTopic::PATH),
+        ],
+        _ => &[],
+    }
 }
 
 fn meta<'a>(rec: &'a Recording, record: &str, key: &str) -> Option<&'a String> {
@@ -214,12 +232,18 @@ impl Script {
                 steps.truncate(end + 1);
             }
         }
+        let port_of = |path: &str| ports.iter().position(|(p, _)| *p == path);
+        let echoes = echoes(kind)
+            .iter()
+            .filter_map(|(reply, request)| Some((port_of(reply)?, port_of(request)?)))
+            .collect();
         Ok(Self {
             rig,
             config,
             ports,
             steps,
             max_points,
+            echoes,
         })
     }
 
