@@ -27,7 +27,6 @@ fn an_unknown_field_in_the_experiment_file_is_named_and_nothing_starts() {
         !dir.join("out").exists(),
         "nothing may be started or written"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -181,7 +180,6 @@ fn a_garbage_flood_on_the_camera_port_is_counted_and_the_run_completes() {
         events.iter().filter(|e| e["event"] == "episode").count(),
         43
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -204,7 +202,6 @@ fn a_duration_out_of_bounds_is_refused_at_load_naming_field_and_bound_and_nothin
         !dir.join("out").exists(),
         "nothing may be started or written"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -216,7 +213,6 @@ fn a_folder_given_as_the_experiment_file_names_its_cause_once() {
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("cannot read experiment file"), "{err}");
     assert_eq!(err.matches("Is a directory").count(), 1, "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -266,7 +262,6 @@ fn a_run_that_fails_after_it_started_writes_its_report_and_leaves_no_shared_memo
     assert_eq!(processes_with_arg(&domain), Vec::new());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
     remove_global_mgmt(&domain);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]

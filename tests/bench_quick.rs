@@ -53,5 +53,4 @@ fn a_quick_bench_measures_every_path_through_real_processes() {
     }
     let md = std::fs::read_to_string(dir.join("latency.md")).unwrap();
     assert!(md.contains("## Where the time goes"), "{md}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -114,7 +114,6 @@ fn two_learners_share_one_rig_every_episode_journaled_once_and_results_reproduce
         summaries[0],
         "results depend on the rig count"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -189,7 +188,6 @@ fn the_rig_runs_as_separate_processes_and_ctrl_c_leaves_nothing_behind() {
     let events = journal(&dir.join("out"));
     assert_eq!(events.last().unwrap()["status"], "interrupted");
     remove_global_mgmt(&domain);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -208,7 +206,6 @@ fn sigterm_to_the_orchestrator_alone_stops_every_child() {
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
     remove_global_mgmt(&domain);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -249,7 +246,6 @@ fn kill_9_of_the_orchestrator_takes_its_children_along_and_the_next_start_cleans
         })
         .unwrap_or(0);
     assert_eq!(nodes_left, 0, "node records of the crashed run are left");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -274,5 +270,4 @@ fn a_smart_camera_pushing_every_cycle_works_like_one_answering_on_request() {
         std::fs::read(dir.join("cycle/coin_summary.csv")).unwrap(),
         std::fs::read(dir.join("request/coin_summary.csv")).unwrap()
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -138,7 +138,6 @@ fn results_are_the_same_on_one_rig_four_rigs_and_under_kill_9_of_random_actors()
     );
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -185,5 +184,4 @@ fn a_rig_past_its_restart_budget_is_quarantined_and_the_experiment_finishes_on_t
     );
     assert!(outputs(&out) == outputs(&dir.join("ref")));
     assert!(processes_with_arg(&domain).is_empty());
-    std::fs::remove_dir_all(&dir).unwrap();
 }

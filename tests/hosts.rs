@@ -201,6 +201,97 @@ fn runs_move_between_hosts_with_a_lease_quantum_and_give_the_same_bytes() {
     );
 }
 
+/// `[record]` with a rig on agent host A: the rig's recorder runs on A, next to the rig's
+/// other actors, and keeps each run's recording in A's work folder (`--work-dir`), outside
+/// the adoption's run folder; each file reads back, with every sample its publishers sent.
+/// The orchestrator journals where each one is, `temper status` shows each rig's recordings
+/// there with their size, and `report.md` names each file by host and path.
+#[test]
+fn a_rig_on_an_agent_is_recorded_on_its_host_and_the_orchestrator_knows_where() {
+    let Some(mut lab) = Lab::new(&["O", "A"]) else {
+        return;
+    };
+    let dir = scratch("hosts-record");
+    let share = dir.join("share");
+    std::fs::create_dir_all(&share).unwrap();
+    let exp = dir.join("lab.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"lab\"\nkind = \"coin\"\nseed = 4\n[coin]\nepsilon = [0.3]\nseeds = 2\n\
+             episodes = 8\ngreedy_episodes = 2\n[record]\n\
+             [cluster]\nlisten = [\"tcp/{SUBNET}.1:7447\"]\nplain_tcp = true\nhosts_s = 120.0\n\
+             [[rigs]]\nid = \"rig0\"\nkind = \"sim\"\nhost = \"A\"\n"
+        ),
+    )
+    .unwrap();
+    let mut cmd = lab.temper_isolated_on("A", Some(&share));
+    cmd.args(["agent", "--connect", &format!("tcp/{SUBNET}.1:7447")])
+        .args(["--name", "A", "--work-dir", "/srv/work"]);
+    let a_log = dir.join("agent-A.log");
+    lab.spawn(cmd, Stdio::from(std::fs::File::create(&a_log).unwrap()));
+    let out = dir.join("lab");
+    let (status, stdout, stderr) = run(run_on_o(&lab, &exp, &out), LIMIT);
+    let agent_log = std::fs::read_to_string(&a_log).unwrap_or_default();
+    assert!(status.success(), "{stdout}\n{stderr}\nagent:\n{agent_log}");
+    // Not on the orchestrator's host.
+    assert!(!out.join("recordings").exists());
+    let events = journal(&out);
+    let runs: std::collections::BTreeSet<&str> = events
+        .iter()
+        .filter(|e| e["event"] == "run-finished")
+        .filter_map(|e| e["run_id"].as_str())
+        .collect();
+    assert_eq!(runs.len(), 2, "{runs:?}");
+    let kept = Path::new("/srv/work/recordings/lab/rig0");
+    for run_id in &runs {
+        let file = kept.join(format!("{run_id}.mcap"));
+        let told = events
+            .iter()
+            .rfind(|e| e["event"] == "recorded" && e["run_id"] == *run_id)
+            .unwrap_or_else(|| panic!("no recorded event of {run_id}"));
+        assert_eq!(told["host"], "A");
+        assert_eq!(told["rig"], "rig0");
+        assert_eq!(told["file"], file.display().to_string());
+        assert_eq!(told["lost"], 0);
+        assert!(told["bytes"].as_u64().unwrap() > 0, "{told}");
+        // The file, as A's PC sees it at /srv.
+        let on_a = share.join(file.strip_prefix("/srv").unwrap());
+        let rec = temper_recording::read(&on_a).unwrap_or_else(|e| panic!("{on_a:?}: {e}"));
+        let counts = &rec.metadata["temper.recorder"];
+        assert!(
+            counts
+                .iter()
+                .all(|(k, v)| !k.starts_with("lost.") || v == "0"),
+            "{counts:?}"
+        );
+        let commands = rec
+            .messages
+            .iter()
+            .filter(|m| m.topic == "raw/gripper/command")
+            .count();
+        assert!(commands > 0);
+        assert_eq!(counts["recorded.gripper/command"], commands.to_string());
+    }
+    let mut cmd = temper();
+    cmd.arg("status").arg(&out);
+    let (status, text, stderr) = run(cmd, Duration::from_secs(60));
+    assert!(status.success(), "{stderr}");
+    assert!(
+        text.contains("recording rig0: 2 run(s), ")
+            && text.contains(" MiB, 0 lost, on host A in /srv/work/recordings/lab/rig0\n"),
+        "{text}"
+    );
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    for run_id in &runs {
+        assert!(
+            report.contains(&format!("`A:{}/{run_id}.mcap`", kept.display())),
+            "{report}"
+        );
+    }
+    drop(lab);
+}
+
 #[test]
 fn agents_of_another_protocol_version_or_lab_are_refused_naming_both() {
     let Some(mut lab) = Lab::new(&["O", "A"]) else {

@@ -164,7 +164,6 @@ fn equal_learners_take_turns_on_exclusive_leases_and_a_dead_learners_lease_is_re
     );
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// A run whose latest lease is open in the journal and has served at most one episode.
@@ -261,7 +260,6 @@ fn a_rig_that_fails_its_self_test_is_quarantined_and_the_experiment_finishes_on_
         status_text.contains("self-tests failed: 1"),
         "{status_text}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -296,5 +294,4 @@ fn a_lease_past_its_deadline_is_revoked_and_its_attempt_aborted() {
             .contains("passed its deadline")
     }));
     assert_exclusive(&events);
-    std::fs::remove_dir_all(&dir).unwrap();
 }

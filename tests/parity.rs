@@ -92,7 +92,6 @@ fn coin_runs_give_the_same_summary_through_the_sim_bus_and_the_emulated_dynamixe
         std::fs::read(sim.join("coin_summary.csv")).unwrap(),
         std::fs::read(dxl.join("coin_summary.csv")).unwrap()
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -111,5 +110,4 @@ fn s0_runs_give_the_same_summary_and_trials_with_the_whole_cyton_on_the_emulated
             "{file}"
         );
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }

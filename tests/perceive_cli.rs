@@ -57,5 +57,4 @@ fn perceive_prints_the_table_and_the_box() {
     let (status, _, err) = run(cmd, Duration::from_secs(60));
     assert_eq!(status.code(), Some(1));
     assert!(err.contains("temper: error"), "{err}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -66,5 +66,4 @@ fn a_rigs_processes_run_on_its_cpus_and_its_drivers_spin() {
     assert!(orch.wait_for(Duration::from_secs(300)).success());
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -80,7 +80,7 @@ fn a_fixed_rig_is_ready_at_once_and_an_operator_rig_waits_for_the_operator() {
         instance: rig.into(),
         present,
         object: None,
-        out: out.clone(),
+        out: out.to_path_buf(),
     };
 
     let fixed = Presenter::start(spec("fixed0", Present::Fixed)).unwrap();
@@ -147,7 +147,6 @@ fn a_fixed_rig_is_ready_at_once_and_an_operator_rig_waits_for_the_operator() {
     );
     assert_eq!(shm_left(&domain), Vec::<String>::new());
     remove_global_mgmt(&domain);
-    std::fs::remove_dir_all(&out).unwrap();
 }
 
 /// `temper run` on a real S0 rig, whose robot is the simulator's emulated Cyton bus (the arm
@@ -206,5 +205,4 @@ fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
     // The drivers stopped with the run and left the rig safe: gripper open, torque off.
     cyton.assert_left_safe();
     cyton.robot.stop();
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -16,6 +16,15 @@ use temper_recording::foxglove;
 
 const LIMIT: Duration = Duration::from_secs(600);
 
+/// One recorded experiment at a time. Cargo runs a binary's tests in parallel, and three at
+/// once put six rigs' processes (eight each) on this machine's two cores, a load no rig host
+/// of a lab carries; a recorder starved that long misses a frame, counts it as lost and says
+/// so (the unit tests check the counting), but these tests check that it keeps up.
+fn alone() -> std::sync::MutexGuard<'static, ()> {
+    static ONE_AT_A_TIME: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    ONE_AT_A_TIME.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn s0_experiment(dir: &Path, name: &str, seeds: u32) -> PathBuf {
     let mut text = format!(
         "name = \"{name}\"\nkind = \"graspability\"\nseed = 5\n\n[graspability]\n\
@@ -197,6 +206,7 @@ fn check_recording(path: &Path, journal_trials: &BTreeMap<String, usize>) -> usi
 
 #[test]
 fn an_s0_experiment_recorded_on_two_rigs_keeps_every_message_and_its_results() {
+    let _alone = alone();
     let dir = scratch("record-s0");
     let exp = s0_experiment(&dir, "rec-s0", 2);
     let (plain, recorded) = (dir.join("plain"), dir.join("recorded"));
@@ -301,11 +311,11 @@ fn an_s0_experiment_recorded_on_two_rigs_keeps_every_message_and_its_results() {
         !status.success() && stderr.contains("arm/s0_staus") && stderr.contains("arm/s0_status"),
         "{stderr}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn ctrl_c_mid_run_leaves_every_recording_readable_and_no_shared_memory() {
+    let _alone = alone();
     let dir = scratch("record-ctrl-c");
     let exp = s0_experiment(&dir, "rec-int", 3);
     let out = dir.join("out");
@@ -351,11 +361,11 @@ fn ctrl_c_mid_run_leaves_every_recording_readable_and_no_shared_memory() {
         }
     }
     assert!(messages > 0, "nothing recorded before Ctrl-C");
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
 fn a_recording_that_cannot_be_written_stops_with_a_journaled_reason_and_the_experiment_goes_on() {
+    let _alone = alone();
     let dir = scratch("record-fail");
     let exp = s0_experiment(&dir, "rec-fail", 1);
     let out = dir.join("out");
@@ -390,7 +400,6 @@ fn a_recording_that_cannot_be_written_stops_with_a_journaled_reason_and_the_expe
         stdout.contains("recording of rig rig0 stopped: "),
         "{stdout}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 fn recordings_of(out: &Path, rig: &str) -> usize {

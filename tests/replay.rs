@@ -2,7 +2,7 @@
 //! perception, grasp planning and the S1 learner, each a real `temper actor` process in a
 //! fresh domain, give byte-identical outputs; one flipped byte in a recorded depth frame gives
 //! a different percept, reported with its trace id; a recording with a message cut out is
-//! refused before any actor starts. The arm driver replays byte-identical too, and
+//! refused before any actor starts. The arm and gripper drivers replay byte-identical too, and
 //! `--rate 1 --loop` replays pass after pass at the recorded pace until Ctrl-C.
 
 mod common;
@@ -24,43 +24,41 @@ const LIMIT: Duration = Duration::from_secs(600);
 
 /// A recorded experiment, S0 with live pairs then S1: its folder, the S0 run's recording and
 /// the S1 run's.
-fn recorded() -> (PathBuf, PathBuf, PathBuf) {
-    {
-        let dir = scratch("replay");
-        let exp = dir.join("both.toml");
-        std::fs::write(
-            &exp,
-            "name = \"replay\"\nkind = [\"graspability\", \"coin\"]\nseed = 5\n\n\
-             [graspability]\nobjects = [\"cube\"]\nseeds = 1\npair_source = \"live\"\n\
-             resolution = [160, 120]\nmin_cluster_points = 250\n\n\
-             [[graspability.methods]]\nmethod = \"M3\"\n\n\
-             [coin]\nepisodes = 4\nepsilon = [0.3]\nseeds = 1\ngreedy_episodes = 2\n\n\
-             [[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n\n[timeouts]\nreply_s = 30.0\n",
-        )
-        .unwrap();
-        let out = dir.join("out");
-        let mut cmd = temper();
-        cmd.arg("run")
-            .arg(&exp)
-            .arg("--out")
-            .arg(&out)
-            .arg("--record");
-        let (status, _, stderr) = run(cmd, LIMIT);
-        assert!(status.success(), "{stderr}");
-        let runs = |kind: &str| {
-            journal(&out)
-                .into_iter()
-                .find(|e| e["event"] == kind)
-                .and_then(|e| e["run_id"].as_str().map(str::to_string))
-                .unwrap()
-        };
-        let rig = out.join("recordings/rig0");
-        (
-            dir,
-            rig.join(format!("{}.mcap", runs("trial"))),
-            rig.join(format!("{}.mcap", runs("episode"))),
-        )
-    }
+fn recorded() -> (Scratch, PathBuf, PathBuf) {
+    let dir = scratch("replay");
+    let exp = dir.join("both.toml");
+    std::fs::write(
+        &exp,
+        "name = \"replay\"\nkind = [\"graspability\", \"coin\"]\nseed = 5\n\n\
+         [graspability]\nobjects = [\"cube\"]\nseeds = 1\npair_source = \"live\"\n\
+         resolution = [160, 120]\nmin_cluster_points = 250\n\n\
+         [[graspability.methods]]\nmethod = \"M3\"\n\n\
+         [coin]\nepisodes = 4\nepsilon = [0.3]\nseeds = 1\ngreedy_episodes = 2\n\n\
+         [[rigs]]\nid = \"rig0\"\nkind = \"sim\"\n\n[timeouts]\nreply_s = 30.0\n",
+    )
+    .unwrap();
+    let out = dir.join("out");
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(&out)
+        .arg("--record");
+    let (status, _, stderr) = run(cmd, LIMIT);
+    assert!(status.success(), "{stderr}");
+    let runs = |kind: &str| {
+        journal(&out)
+            .into_iter()
+            .find(|e| e["event"] == kind)
+            .and_then(|e| e["run_id"].as_str().map(str::to_string))
+            .unwrap()
+    };
+    let rig = out.join("recordings/rig0");
+    (
+        dir,
+        rig.join(format!("{}.mcap", runs("trial"))),
+        rig.join(format!("{}.mcap", runs("episode"))),
+    )
 }
 
 fn replay(file: &Path, actor: &str) -> (Option<i32>, String, String) {
@@ -118,16 +116,17 @@ fn recorded_runs_replay_byte_identical_a_flipped_byte_differs_and_a_gap_is_refus
     a_flipped_byte_is_reported(&dir, &s0);
     a_gap_is_refused(&dir, &s0);
     frames_play_into_a_live_rig(&s0);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// Perception, grasp planning, the S1 learner and the arm driver give byte-identical outputs.
+/// Perception, grasp planning, the S1 learner, the arm driver and the gripper driver give
+/// byte-identical outputs.
 fn identical(s0: &Path, s1: &Path) {
     for (file, actor) in [
         (s0, "perception"),
         (s0, "grasp-planning"),
         (s1, "learner"),
         (s0, "arm-driver"),
+        (s1, "gripper-driver"),
     ] {
         let (code, stdout, stderr) = replay(file, actor);
         assert_eq!(code, Some(0), "{actor}: {stdout}{stderr}");

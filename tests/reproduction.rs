@@ -68,7 +68,6 @@ fn the_default_experiment_reproduces_fig_10_and_fig_9() {
         report.contains("not significantly different from 0 at 95 %"),
         "{report}"
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// The S0 targets from `summary.csv` and `trials.csv`.

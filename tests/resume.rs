@@ -150,7 +150,6 @@ fn kill_9_of_the_orchestrator_at_three_points_then_resume_gives_the_same_bytes()
         // The next start cleaned what the killed run left in shared memory.
         assert_eq!(shm_left(&domain), Vec::<String>::new());
     }
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -197,5 +196,4 @@ fn resume_with_more_seeds_runs_only_the_new_runs() {
     cmd.arg("run").arg(&two).arg("--out").arg(dir.join("fresh"));
     run_to_end(cmd);
     assert!(outputs(&dir.join("grown")) == outputs(&dir.join("fresh")));
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -108,7 +108,6 @@ fn the_check_passes_on_a_healthy_emulated_bus_and_names_a_stuck_servo() {
         "{text}"
     );
     rig.stop();
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -148,5 +147,4 @@ fn the_check_of_an_experiments_real_rig_passes_on_a_healthy_bus_and_names_a_stuc
     let (status, text) = check_with(&file, &["--rig", "hand9"], "/dev/null");
     assert_eq!(status.code(), Some(1), "{text}");
     assert!(text.contains("no rig \"hand9\"; its rigs: hand0"), "{text}");
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -59,5 +59,4 @@ fn a_captured_frame_of_each_object_shows_one_object_on_the_table() {
     assert_eq!(status.code(), Some(1));
     assert!(err.contains("unknown object `mug`"), "{err}");
     rig.stop();
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -138,7 +138,6 @@ fn a_short_s0_experiment_runs_through_every_actor_and_reproduces_bit_for_bit() {
         outputs[0].0
     );
     assert!(std::fs::read(dir.join("two/trials.csv")).unwrap() == outputs[0].1);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -175,7 +174,6 @@ fn every_s0_rig_actor_is_its_own_process_and_ctrl_c_leaves_nothing() {
     assert_eq!(status.code(), Some(130));
     assert!(processes_with_arg(&domain).is_empty());
     assert_eq!(shm_left(&domain), Vec::<String>::new());
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -208,5 +206,4 @@ fn live_pairs_come_from_algorithm_1_on_what_perception_sees() {
     assert!(!pairs.is_empty(), "trials name the live pairs they used");
     // No fixture was used: the output holds no copy of one.
     assert!(!dir.join("out/fixtures").exists());
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -62,7 +62,6 @@ fn with_restart_never_a_rig_actor_killed_mid_run_fails_the_run_with_its_exit_sta
         "{err}"
     );
     assert_clean(&domain, &dir);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -80,7 +79,6 @@ fn with_restart_never_a_hung_learner_is_detected_by_its_missing_heartbeat() {
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("sent no heartbeat for 2s"), "{err}");
     assert_clean(&domain, &dir);
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -117,5 +115,4 @@ fn a_hung_learner_is_killed_and_its_run_goes_again_with_the_same_results() {
         std::fs::read(dir.join("out/coin_summary.csv")).unwrap(),
         std::fs::read(dir.join("ref/coin_summary.csv")).unwrap()
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -187,6 +187,22 @@ pub enum Report {
         /// Why.
         reason: String,
     },
+    /// A run left a rig (finished or yielded), and the rig's recorder flushed the run's
+    /// file: where the file is and what it holds so far.
+    Recorded {
+        /// The rig.
+        rig: String,
+        /// Run id.
+        run_id: String,
+        /// The file, a path on the recorder's host.
+        file: String,
+        /// Its size on disk, bytes.
+        bytes: u64,
+        /// Messages recorded.
+        messages: u64,
+        /// Samples its publishers sent that the recorder missed.
+        lost: u64,
+    },
 }
 
 /// `deployment/control/heartbeat`: lossy by nature, newest wins.

@@ -67,6 +67,9 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let actor = Actor::start(ActorKind::Recorder, args)?;
     let mut sources = topics::sources(&actor, |p| cfg.keeps_topic(p))?;
     let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
+    // What the writer has to tell the orchestrator (each run's file as the run leaves).
+    let (told_tx, told) = mpsc::channel::<Report>();
+    let reports = reports_sender(&actor);
     let mut backlog = Backlog::default();
     let writer_tid = Arc::new(AtomicI32::new(0));
     let rig = actor.rig().to_string();
@@ -76,7 +79,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             let (written, tid) = (backlog.written.clone(), writer_tid.clone());
             move || {
                 tid.store(gettid(), Ordering::Relaxed);
-                write_all(Recording::new(&rig, cfg), rx, &written)
+                write_all(Recording::new(&rig, cfg), rx, &written, &told_tx)
             }
         })?;
     let mut writer_priority = Priority::of(writer_tid);
@@ -115,12 +118,15 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 writer_priority.set(true);
             }
             if tx.send(batch).is_err() {
-                return writer_stopped(&actor, writer);
+                return writer_stopped(&actor, reports.as_ref(), writer);
             }
+        }
+        for report in told.try_iter() {
+            tell(reports.as_ref(), &report);
         }
         // A failed write ends the writer: said at once, not with the next batch.
         if writer.is_finished() {
-            return writer_stopped(&actor, writer);
+            return writer_stopped(&actor, reports.as_ref(), writer);
         }
         actor.heartbeat();
         if last {
@@ -135,16 +141,29 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     // The rig stops: nothing to yield to any more, and the files must be finished in time.
     writer_priority.set(false);
     drop(tx);
-    match writer.join() {
+    let joined = writer.join();
+    // The last runs' files, told before the publisher goes (the orchestrator reads its
+    // reports until every rig process has exited).
+    let mut last_words = 0;
+    for report in told.try_iter() {
+        tell(reports.as_ref(), &report);
+        last_words += 1;
+    }
+    let result = match joined {
         Ok(Ok(())) => Ok(()),
         Ok(Err(e)) => {
             // At the stage's end: the log says it; the orchestrator may be gone already.
-            let _told = stopped(&actor, &e);
-            std::thread::sleep(Duration::from_millis(100));
+            stopped(&actor, reports.as_ref(), &e);
+            last_words += 1;
             Ok(())
         }
-        Err(_) => anyhow::bail!("the recorder's writer thread panicked"),
+        Err(_) => Err(anyhow::anyhow!("the recorder's writer thread panicked")),
+    };
+    if last_words > 0 {
+        // Time for the orchestrator to read them while their publisher lives.
+        std::thread::sleep(Duration::from_millis(100));
     }
+    result
 }
 
 /// What waits for the writer, as the tapping thread sees it.
@@ -238,6 +257,7 @@ fn write_all(
     mut rec: Recording,
     rx: mpsc::Receiver<Vec<Captured>>,
     written: &Written,
+    told: &mpsc::Sender<Report>,
 ) -> Result<(), String> {
     let mut flushed = Instant::now();
     loop {
@@ -245,6 +265,9 @@ fn write_all(
             Ok(batch) => {
                 let bytes: usize = batch.iter().map(|c| c.raw.len()).sum();
                 rec.take(batch).map_err(|e| e.to_string())?;
+                for report in rec.reports() {
+                    let _ = told.send(report);
+                }
                 written.bytes.fetch_add(bytes, Ordering::Relaxed);
                 written.batches.fetch_add(1, Ordering::Relaxed);
             }
@@ -259,14 +282,15 @@ fn write_all(
     rec.finish().map_err(|e| e.to_string())
 }
 
-/// The writer ended before the stop (a write failed): says why, then idles until shutdown.
+/// The writer ended before the stop (a write failed): says why, then idles until shutdown
+/// (with `reports` kept open: a sample of a publisher gone before the orchestrator connected
+/// to it would never arrive).
 fn writer_stopped(
     actor: &Actor,
+    reports: Option<&ControlSender<ReportTopic>>,
     writer: std::thread::JoinHandle<Result<(), String>>,
 ) -> anyhow::Result<()> {
-    // Kept open while idle: a sample of a publisher gone before the orchestrator connected to
-    // it would never arrive.
-    let _told = stopped(actor, &writer_error(writer)?);
+    stopped(actor, reports, &writer_error(writer)?);
     idle_until_shutdown(actor)
 }
 
@@ -278,23 +302,33 @@ fn writer_error(writer: std::thread::JoinHandle<Result<(), String>>) -> anyhow::
     }
 }
 
+/// The reports service of the orchestrator (or of the agent on this host, which passes them
+/// on): it journals what the recorder tells it.
+fn reports_sender(actor: &Actor) -> Option<ControlSender<ReportTopic>> {
+    ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
+        .inspect_err(|e| {
+            tracing::error!(
+                "no reports service: the orchestrator will not hear of the recordings: {e}"
+            )
+        })
+        .ok()
+}
+
+/// Tells the orchestrator `report`; a failure is logged (the recording goes on).
+fn tell(reports: Option<&ControlSender<ReportTopic>>, report: &Report) {
+    if let Some(Err(e)) = reports.map(|tx| tx.send(report)) {
+        tracing::error!("the orchestrator was not told {report:?}: {e}");
+    }
+}
+
 /// Says why the recording stopped: in the log, and to the orchestrator, which journals it.
-/// Returns the sender, which must stay open until the orchestrator has read it.
-fn stopped(actor: &Actor, why: &str) -> Option<ControlSender<ReportTopic>> {
+fn stopped(actor: &Actor, reports: Option<&ControlSender<ReportTopic>>, why: &str) {
     tracing::error!(rig = actor.rig(), "recording stopped: {why}");
     let report = Report::RecordingStopped {
         rig: actor.rig().to_string(),
         reason: why.to_string(),
     };
-    let told = ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
-        .and_then(|tx| tx.send(&report).map(|_| tx));
-    match told {
-        Ok(tx) => Some(tx),
-        Err(e) => {
-            tracing::error!("the orchestrator was not told that the recording stopped: {e}");
-            None
-        }
-    }
+    tell(reports, &report);
 }
 
 /// After a stopped recording: the rig's other actors go on, and so does the recorder's

@@ -52,6 +52,7 @@ enum Slot {
 
 struct RunFile {
     writer: Writer,
+    path: PathBuf,
     /// The channels made so far, by path and slot (a message's channel is found without
     /// building its topic's name).
     channels: HashMap<(&'static str, Slot), ChannelId>,
@@ -175,6 +176,18 @@ impl RunFile {
         Ok(())
     }
 
+    /// What the orchestrator is told of this file of `run_id` on `rig`, as it stands.
+    fn recorded(&self, rig: &str, run_id: &str) -> Report {
+        Report::Recorded {
+            rig: rig.into(),
+            run_id: run_id.into(),
+            file: self.path.display().to_string(),
+            bytes: std::fs::metadata(&self.path).map_or(0, |m| m.len()),
+            messages: self.recorded.values().sum(),
+            lost: self.lost.values().sum(),
+        }
+    }
+
     fn counts(&self) -> Value {
         json!({ "recorded": self.recorded, "lost": self.lost })
     }
@@ -248,6 +261,8 @@ pub struct Recording {
     /// The send time of the rig's last self-test's end: nothing sent before it is a run's.
     floor_ns: u64,
     last_sent: HashMap<(&'static str, u128), u64>,
+    /// What to tell the orchestrator: a [`Report::Recorded`] per run that left the rig.
+    told: Vec<Report>,
 }
 
 impl Recording {
@@ -262,7 +277,14 @@ impl Recording {
             between: Vec::new(),
             floor_ns: 0,
             last_sent: HashMap::new(),
+            told: Vec::new(),
         }
+    }
+
+    /// The reports for the orchestrator since the last call: a [`Report::Recorded`] for each
+    /// run that left the rig, its file flushed.
+    pub fn reports(&mut self) -> Vec<Report> {
+        std::mem::take(&mut self.told)
     }
 
     /// The gap before `c` in its publisher's count (0 for a publisher's first sample).
@@ -348,6 +370,7 @@ impl Recording {
                 run_id.to_string(),
                 RunFile {
                     writer,
+                    path,
                     channels: HashMap::new(),
                     seq: HashMap::new(),
                     recorded: BTreeMap::new(),
@@ -397,11 +420,17 @@ impl Recording {
                 self.write_report(c, gap)?;
                 if let Some(cur) = self.current.take() {
                     let now = temper_runtime::now_ns();
-                    self.file(&cur.run_id)?.flush(now)?;
+                    let rig = self.rig.clone();
+                    let file = self.file(&cur.run_id)?;
+                    file.flush(now)?;
+                    let told = file.recorded(&rig, &cur.run_id);
+                    self.told.push(told);
                     self.ended = Some((cur.run_id, end_ns));
                 }
                 Ok(())
             }
+            // The recorders' own (this one's among them): no learner's message.
+            Some(Report::Recorded { .. } | Report::RecordingStopped { .. }) => Ok(()),
             Some(Report::SelfTest { .. }) => {
                 // The self-test's traffic is no run's, even what is read after this.
                 self.floor_ns = self.floor_ns.max(c.stamp_ns);
@@ -517,8 +546,8 @@ mod tests {
 
     /// A self-test, then a run of three episodes with commands between its reports, and a
     /// command sent before the run's end but read after it; returns the stamps recorded on
-    /// the command's exact-bytes channel and the file's counts.
-    fn record(trials: Option<[u32; 2]>) -> (Vec<u64>, BTreeMap<String, String>) {
+    /// the command's exact-bytes channel, the file's counts and what the orchestrator is told.
+    fn record(trials: Option<[u32; 2]>) -> (Vec<u64>, BTreeMap<String, String>, Vec<Report>) {
         let dir = std::env::temp_dir().join(format!(
             "temper-recording-{}-{}",
             std::process::id(),
@@ -565,8 +594,22 @@ mod tests {
             command(9, 105),
             // Sent after the end: no run's.
             command(10, 120),
+            // The recorder's own report on the reports service: no learner's.
+            report(
+                7,
+                130,
+                Report::Recorded {
+                    rig: "rig0".into(),
+                    run_id: "run".into(),
+                    file: String::new(),
+                    bytes: 0,
+                    messages: 0,
+                    lost: 0,
+                },
+            ),
         ])
         .unwrap();
+        let told = rec.reports();
         rec.finish().unwrap();
         let file = temper_recording::read(&run_file(&dir, "run")).unwrap();
         let _ = std::fs::remove_dir_all(&dir);
@@ -577,22 +620,39 @@ mod tests {
             .filter(|m| m.topic == raw)
             .map(|m| u64::from_le_bytes(m.data[..8].try_into().unwrap()))
             .collect();
-        (stamps, file.metadata[COUNTS_METADATA].clone())
+        (stamps, file.metadata[COUNTS_METADATA].clone(), told)
     }
 
     #[test]
     fn a_run_keeps_what_its_learner_sent_before_it_started_and_after_it_ended_never_a_self_tests() {
-        let (stamps, counts) = record(None);
+        let (stamps, counts, told) = record(None);
         assert_eq!(stamps, vec![20, 40, 60, 70, 90, 105]);
         assert_eq!(counts["recorded.gripper/command"], "6");
         assert_eq!(counts["lost.gripper/command"], "2");
         assert_eq!(counts["recorded.learner/reports"], "5");
+        // As the run ended: its file, 5 commands and 5 reports so far, 2 lost.
+        let [
+            Report::Recorded {
+                rig,
+                run_id,
+                file,
+                bytes,
+                messages,
+                lost,
+            },
+        ] = told.as_slice()
+        else {
+            panic!("one Recorded report expected: {told:?}");
+        };
+        assert_eq!((rig.as_str(), run_id.as_str()), ("rig0", "run"));
+        assert!(file.ends_with("/run.mcap") && *bytes > 0, "{file}: {bytes}");
+        assert_eq!((*messages, *lost), (10, 2));
     }
 
     #[test]
     fn a_trial_filter_keeps_only_the_messages_of_its_trials() {
         // Episode 2 of 3 (1-based): the commands between the first and second records.
-        let (stamps, counts) = record(Some([2, 2]));
+        let (stamps, counts, _) = record(Some([2, 2]));
         assert_eq!(stamps, vec![60, 70]);
         assert_eq!(counts["recorded.gripper/command"], "2");
         // The lost count comes with the message after the gap, which is kept.

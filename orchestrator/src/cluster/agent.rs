@@ -340,6 +340,9 @@ struct Started {
 /// What the agent runs for one orchestrator: a domain, the control plane, the processes.
 struct Host {
     domain: Domain,
+    /// The agent's work folder (`--work-dir`).
+    work_dir: PathBuf,
+    /// This adoption's folder in it, emptied when the adoption begins.
     run_dir: PathBuf,
     control: Option<ControlPlane>,
     procs: Processes,
@@ -370,6 +373,7 @@ impl Host {
             stand_in_events,
             procs: Processes::new(domain.prefix(), exit_tx),
             domain,
+            work_dir: opts.work_dir.clone(),
             run_dir,
             control: Some(control),
             exits,
@@ -505,6 +509,9 @@ impl Host {
             std::fs::write(&path, bytes)?;
         }
         let mut config: Value = serde_json::from_str(&s.config_json)?;
+        if s.kind == temper_protocol::control::ActorKind::Recorder {
+            keep_recordings(&mut config, &s.out_dir, &self.work_dir);
+        }
         map_paths(&mut config, &s.out_dir, &self.run_dir);
         if let Some(stand_ins) = &mut self.stand_ins {
             s.config_json = config.to_string();
@@ -632,8 +639,23 @@ pub fn run_of(report: &Report) -> Option<&str> {
         | Report::Finished { run_id, .. }
         | Report::Yielded { run_id, .. }
         | Report::Started { run_id, .. } => Some(run_id),
-        Report::SelfTest { .. } | Report::RecordingStopped { .. } => None,
+        Report::SelfTest { .. } | Report::RecordingStopped { .. } | Report::Recorded { .. } => None,
     }
+}
+
+/// Moves a recorder's folder (`<out>/recordings/<rig>`) to `<work>/recordings/<out's
+/// name>/<rig>`: out of the run folder, which the agent's next adoption empties, since a
+/// recording is data to keep.
+fn keep_recordings(config: &mut Value, out: &str, work_dir: &Path) {
+    let Some(Value::String(dir)) = config.get_mut("dir") else {
+        return;
+    };
+    let (Some(experiment), Some(rig)) = (Path::new(out).file_name(), Path::new(dir).file_name())
+    else {
+        return;
+    };
+    let kept = work_dir.join("recordings").join(experiment).join(rig);
+    *dir = kept.display().to_string();
 }
 
 /// Replaces, in every string of `config`, the orchestrator's output folder `out` by this
@@ -681,6 +703,14 @@ mod tests {
             .unwrap_err()
             .to_string();
         assert!(e.starts_with("--rigs ") && e.contains("none.toml"), "{e}");
+    }
+
+    #[test]
+    fn a_recorders_folder_is_kept_outside_the_run_folder() {
+        let mut c = serde_json::json!({"dir": "/res/exp-1/recordings/rig0", "topics": []});
+        keep_recordings(&mut c, "/res/exp-1", Path::new("/w"));
+        map_paths(&mut c, "/res/exp-1", Path::new("/w/adoption-1"));
+        assert_eq!(c["dir"], "/w/recordings/exp-1/rig0");
     }
 
     #[test]

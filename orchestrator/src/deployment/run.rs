@@ -257,8 +257,16 @@ impl Live {
             .await;
         let stopped = self.control.take().map_or(Ok(()), ControlPlane::stop);
         while let Ok(msg) = self.inbound.try_recv() {
-            if let Inbound::Report(report) | Inbound::Remote { report, .. } = msg {
-                journal_record(&self.runs, &mut self.seen, &mut self.journal, report)?;
+            let (report, host) = match msg {
+                Inbound::Report(report) => (report, None),
+                Inbound::Remote { report, host, .. } => (report, Some(host)),
+                _ => continue,
+            };
+            match crate::record::journal::recorded(&report, host) {
+                Some(event) => self.journal.append(&event)?,
+                None => {
+                    journal_record(&self.runs, &mut self.seen, &mut self.journal, report)?;
+                }
             }
         }
         let finished = self.runs.iter().filter(|r| r.done).count();

@@ -57,12 +57,6 @@ impl Experiment {
         }
         if let Some(r) = &self.record {
             r.validate()?;
-            if self.cluster.is_some() {
-                return Err(Invalid::section(
-                    "record",
-                    "recording is not yet built for rigs on agents' hosts: drop [record] or [cluster]",
-                ));
-            }
         }
         self.supervision.validate()
     }

@@ -8,11 +8,36 @@ use std::io::{BufRead, BufReader, BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use temper_protocol::control::EpisodeRecord;
+use temper_protocol::control::{EpisodeRecord, Report};
 use temper_protocol::s0_record::TrialRecord;
 
 /// The journal's file name in the output folder.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
+
+/// The journal's event for a recorder's [`Report::Recorded`] from `host` (none: this one);
+/// none for any other report.
+pub fn recorded(report: &Report, host: Option<String>) -> Option<Event> {
+    let Report::Recorded {
+        rig,
+        run_id,
+        file,
+        bytes,
+        messages,
+        lost,
+    } = report
+    else {
+        return None;
+    };
+    Some(Event::Recorded {
+        rig: rig.clone(),
+        run_id: run_id.clone(),
+        host,
+        file: file.clone(),
+        bytes: *bytes,
+        messages: *messages,
+        lost: *lost,
+    })
+}
 
 /// Events between two fsyncs.
 pub const SYNC_EVERY: usize = 256;
@@ -164,6 +189,25 @@ pub enum Event {
         rig: String,
         /// Why.
         reason: String,
+    },
+    /// A run left a rig, and the rig's recorder flushed the run's recording: where it is and
+    /// what it holds (a later one of the same run and rig supersedes it).
+    Recorded {
+        /// The rig.
+        rig: String,
+        /// Run id.
+        run_id: String,
+        /// The agent host the file is on; none: the orchestrator's.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        host: Option<String>,
+        /// The file, a path on that host.
+        file: String,
+        /// Its size on disk, bytes.
+        bytes: u64,
+        /// Messages recorded.
+        messages: u64,
+        /// Samples the recorder missed.
+        lost: u64,
     },
     /// A rig failed too often and takes no more runs.
     RigQuarantined {

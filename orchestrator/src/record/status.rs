@@ -15,10 +15,53 @@ pub fn status(dir: &Path) -> anyhow::Result<String> {
     let events = journal::read(&dir.join(JOURNAL_FILE))?;
     let mut out = describe(&exp, &events);
     out.push_str(&recordings(dir));
+    out.push_str(&remote_recordings(&events));
     Ok(out)
 }
 
-/// One line per rig with recordings: its runs recorded and their size on disk.
+/// One line per rig and agent host with recordings there, as the rig's recorder last told
+/// (journaled `recorded` events): its runs recorded, their size and the samples lost.
+fn remote_recordings(events: &[Event]) -> String {
+    // (rig, host) → run → (file, bytes, lost), the latest of each run.
+    type Runs<'a> = BTreeMap<&'a str, (&'a str, u64, u64)>;
+    let mut files: BTreeMap<(&str, &str), Runs> = BTreeMap::new();
+    for e in events {
+        if let Event::Recorded {
+            rig,
+            run_id,
+            host: Some(host),
+            file,
+            bytes,
+            lost,
+            ..
+        } = e
+        {
+            files
+                .entry((rig, host))
+                .or_default()
+                .insert(run_id, (file, *bytes, *lost));
+        }
+    }
+    let mut out = String::new();
+    for ((rig, host), runs) in files {
+        let bytes: u64 = runs.values().map(|r| r.1).sum();
+        let lost: u64 = runs.values().map(|r| r.2).sum();
+        let folder = runs
+            .values()
+            .next()
+            .and_then(|r| Path::new(r.0).parent())
+            .map_or(String::new(), |p| p.display().to_string());
+        let _ = writeln!(
+            out,
+            "recording {rig}: {} run(s), {:.1} MiB, {lost} lost, on host {host} in {folder}",
+            runs.len(),
+            bytes as f64 / (1024.0 * 1024.0),
+        );
+    }
+    out
+}
+
+/// One line per rig with recordings in `dir`: its runs recorded and their size on disk.
 fn recordings(dir: &Path) -> String {
     let mut out = String::new();
     let root = dir.join(crate::experiment::record::RECORDINGS_DIR);
@@ -149,7 +192,8 @@ pub fn describe(exp: &Experiment, events: &[Event]) -> String {
                 ended = None;
             }
             Event::ExperimentEnded { status, .. } => ended = Some(status.clone()),
-            Event::ExperimentStarted { .. } => {}
+            // Shown by `remote_recordings` (a local rig's files are read from disk).
+            Event::ExperimentStarted { .. } | Event::Recorded { .. } => {}
         }
     }
     let done = plan
@@ -334,5 +378,29 @@ mod tests {
             "{text}"
         );
         assert!(text.contains("hosts refused: 1; records refused"), "{text}");
+    }
+
+    #[test]
+    fn status_shows_the_recordings_on_agents_hosts_as_their_recorders_last_told() {
+        let on = |host: Option<&str>, run: &str, bytes: u64, lost: u64| Event::Recorded {
+            rig: "rig1".into(),
+            run_id: run.into(),
+            host: host.map(Into::into),
+            file: format!("/w/adoption-1/recordings/rig1/{run}.mcap"),
+            bytes,
+            messages: 10,
+            lost,
+        };
+        // r1 twice (its second lease supersedes the first), r2 once; r3 is on this host.
+        let events = [
+            on(Some("A"), "r1", 1 << 20, 0),
+            on(Some("A"), "r2", 1 << 20, 1),
+            on(Some("A"), "r1", 2 << 20, 2),
+            on(None, "r3", 1 << 30, 0),
+        ];
+        assert_eq!(
+            remote_recordings(&events),
+            "recording rig1: 2 run(s), 3.0 MiB, 3 lost, on host A in /w/adoption-1/recordings/rig1\n"
+        );
     }
 }

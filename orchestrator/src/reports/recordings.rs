@@ -1,5 +1,6 @@
 //! The recordings section of `report.md`: a link to each run's recording on each rig it ran
-//! on, and any recording that stopped early. An experiment recorded nothing: no section.
+//! on (a rig on an agent's host: the file's place there, as its recorder told), and any
+//! recording that stopped early. An experiment recorded nothing: no section.
 
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -10,8 +11,21 @@ use crate::record::journal::Event;
 
 /// The section, from the journal's runs and the files in `dir/recordings`.
 pub fn section(dir: &Path, events: &[Event]) -> String {
-    let root = dir.join(RECORDINGS_DIR);
-    if !root.is_dir() {
+    // The recordings on agents' hosts: (rig, run) → `host:file`.
+    let remote: BTreeMap<(&str, &str), String> = events
+        .iter()
+        .filter_map(|e| match e {
+            Event::Recorded {
+                rig,
+                run_id,
+                host: Some(host),
+                file,
+                ..
+            } => Some(((rig.as_str(), run_id.as_str()), format!("`{host}:{file}`"))),
+            _ => None,
+        })
+        .collect();
+    if !dir.join(RECORDINGS_DIR).is_dir() && remote.is_empty() {
         return String::new();
     }
     // Each run's setting and seed, and the rigs it ran on, in journal order.
@@ -47,9 +61,14 @@ pub fn section(dir: &Path, events: &[Event]) -> String {
         let (setting, rigs) = &runs[run];
         let links: Vec<String> = rigs
             .iter()
-            .map(|rig| format!("{RECORDINGS_DIR}/{rig}/{run}.mcap"))
-            .filter(|f| dir.join(f).is_file())
-            .map(|f| format!("[{f}]({f})"))
+            .filter_map(|rig| {
+                let f = format!("{RECORDINGS_DIR}/{rig}/{run}.mcap");
+                if dir.join(&f).is_file() {
+                    Some(format!("[{f}]({f})"))
+                } else {
+                    remote.get(&(*rig, run)).cloned()
+                }
+            })
             .collect();
         let links = if links.is_empty() {
             "(not recorded: a filter left it out)".to_string()

@@ -16,6 +16,10 @@ impl Supervisor<'_> {
         report: Report,
         checkpoint: Option<Vec<u8>>,
     ) -> Step {
+        if let Some(event) = journal::recorded(&report, Some(host.clone())) {
+            self.journal.append(&event)?;
+            return Ok(None);
+        }
         let run = crate::cluster::agent::run_of(&report).and_then(|r| self.run_index(r));
         if let Some(run) = run {
             let holder = self.runs[run].learner;

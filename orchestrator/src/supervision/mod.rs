@@ -26,7 +26,7 @@ use crate::deployment::servo_bus::EmulatedBus;
 use crate::deployment::{Io, Outcome, RunState, Stage, journal_record, learner_config, rig_actors};
 use crate::experiment::graspability::PairSourceSetting;
 use crate::experiment::{Experiment, ExperimentKind, Restart, RigSpec, ServoBusKind};
-use crate::record::journal::{Event, Journal};
+use crate::record::journal::{self, Event, Journal};
 use crate::record::progress::Progress;
 use crate::record::runs::Planned;
 use crate::supervision::restart::{Decision, RestartPolicy, Why};
@@ -229,6 +229,11 @@ impl Supervisor<'_> {
                 passed,
                 detail,
             }) => return self.self_test_reported(&instance, passed, detail),
+            Inbound::Report(report @ Report::Recorded { .. }) => {
+                if let Some(event) = journal::recorded(&report, None) {
+                    self.journal.append(&event)?;
+                }
+            }
             Inbound::Report(Report::RecordingStopped { rig, reason }) => {
                 tracing::error!("the recording of rig {rig} stopped: {reason}");
                 self.journal

@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 use temper_protocol::control::ActorKind;
 use temper_runtime::{Actor, ActorArgs, Domain};
 
-pub use script::{Script, Step};
+pub use script::{Script, Startup, Step};
 
 /// Why a replay could not be made.
 #[derive(Debug, thiserror::Error)]
@@ -302,6 +302,38 @@ fn run_passes(
     }
 }
 
+/// Answers the actor's start-up reads until it serves `startup.serves`; false when Ctrl-C
+/// came first.
+fn answer_startup(
+    startup: &Startup,
+    ports: &[Box<dyn ports::Port>],
+    node: &Actor,
+    actor: &mut ActorProcess,
+    timeout: Duration,
+) -> Result<bool, ReplayError> {
+    let waited = Instant::now();
+    loop {
+        if let Some(read) = ports[startup.request].recv()? {
+            ports[startup.reply].send(&startup.raw, Some(read.seq))?;
+        }
+        let last_try = waited.elapsed() >= timeout;
+        let wait = if last_try {
+            timeout
+        } else {
+            Duration::from_millis(5)
+        };
+        match ports[startup.serves].wait_ready(node, wait) {
+            Ok(()) => return Ok(true),
+            Err(e) if last_try => return Err(e),
+            Err(_) => {}
+        }
+        actor.check()?;
+        if node.shutdown_requested() {
+            return Ok(false);
+        }
+    }
+}
+
 /// One pass over the script; `None` when Ctrl-C cut it short.
 fn one_pass(
     opts: &ReplayOptions,
@@ -326,6 +358,12 @@ fn one_pass(
     let mut seqs: HashMap<usize, HashMap<u64, u64>> = HashMap::new();
     let request_of = |reply: usize| script.echoes.iter().find(|e| e.0 == reply).map(|e| e.1);
     let is_request = |port: usize| script.echoes.iter().any(|e| e.1 == port);
+    if let Some(startup) = &script.startup {
+        if !answer_startup(startup, &ports, node, &mut actor, opts.timeout)? {
+            return Ok(None);
+        }
+        ready[startup.serves] = true;
+    }
     for step in &script.steps {
         let port = &ports[step.port];
         if node.shutdown_requested() {

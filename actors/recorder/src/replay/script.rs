@@ -55,6 +55,25 @@ pub struct Script {
     /// Each reply input that echoes the `seq` of a request output: (reply port, request
     /// port).
     pub echoes: Vec<(usize, usize)>,
+    /// The actor's start-up read, when the recording does not hold it (see [`Startup`]).
+    pub startup: Option<Startup>,
+}
+
+/// A driver that reads its bus once as it starts, before it serves (the gripper driver): the
+/// live read came before the recorded run, so the recording does not hold it. The replay
+/// answers it with the run's first recorded bus state, the servos as the run found them, and
+/// compares it with nothing. A start-up read decides no output: a status carries the
+/// readings of its own command's exchange.
+#[derive(Debug, Clone)]
+pub struct Startup {
+    /// The port the actor sends its read on.
+    pub request: usize,
+    /// The port the replay answers on.
+    pub reply: usize,
+    /// The answer: the first recorded reply.
+    pub raw: Vec<u8>,
+    /// The port the actor serves once it has read: the start-up is over when it reads it.
+    pub serves: usize,
 }
 
 /// The services of `kind` a replay can play: (path, input to the actor).
@@ -111,6 +130,15 @@ fn services(kind: ActorKind) -> Result<&'static [(&'static str, bool)], ReplayEr
             )));
         }
     })
+}
+
+/// A start-up read of `kind` (see [`Startup`]): (reply, request, the service it then serves).
+fn startup_read(kind: ActorKind) -> Option<(&'static str, &'static str, &'static str)> {
+    (kind == ActorKind::GripperDriver).then_some((
+        GripperBusStateTopic::PATH,
+        GripperBusWriteTopic::PATH,
+        GripperCommandTopic::PATH,
+    ))
 }
 
 /// The replies among `kind`'s inputs that echo the `seq` of its own requests: (reply,
@@ -237,6 +265,21 @@ impl Script {
             .iter()
             .filter_map(|(reply, request)| Some((port_of(reply)?, port_of(request)?)))
             .collect();
+        let startup = startup_read(kind).and_then(|(reply, request, serves)| {
+            let (reply, request, serves) = (port_of(reply)?, port_of(request)?, port_of(serves)?);
+            // Held by the recording when its first request comes before the first command.
+            let first = |port| steps.iter().position(|s| s.port == port);
+            if first(request) < first(serves) {
+                return None;
+            }
+            let raw = steps.iter().find(|s| s.port == reply)?.raw.clone();
+            Some(Startup {
+                request,
+                reply,
+                raw,
+                serves,
+            })
+        });
         Ok(Self {
             rig,
             config,
@@ -244,6 +287,7 @@ impl Script {
             steps,
             max_points,
             echoes,
+            startup,
         })
     }
 
