@@ -69,7 +69,7 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
     // What the writer has to tell the orchestrator (each run's file as the run leaves).
     let (told_tx, told) = mpsc::channel::<Report>();
-    let reports = reports_sender(&actor);
+    let mut reports = Reports::default();
     let mut backlog = Backlog::default();
     let writer_tid = Arc::new(AtomicI32::new(0));
     let rig = actor.rig().to_string();
@@ -118,15 +118,15 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 writer_priority.set(true);
             }
             if tx.send(batch).is_err() {
-                return writer_stopped(&actor, reports.as_ref(), writer);
+                return writer_stopped(&actor, &mut reports, writer);
             }
         }
         for report in told.try_iter() {
-            tell(reports.as_ref(), &report);
+            reports.tell(&actor, &report);
         }
         // A failed write ends the writer: said at once, not with the next batch.
         if writer.is_finished() {
-            return writer_stopped(&actor, reports.as_ref(), writer);
+            return writer_stopped(&actor, &mut reports, writer);
         }
         actor.heartbeat();
         if last {
@@ -146,14 +146,14 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     // reports until every rig process has exited).
     let mut last_words = 0;
     for report in told.try_iter() {
-        tell(reports.as_ref(), &report);
+        reports.tell(&actor, &report);
         last_words += 1;
     }
     let result = match joined {
         Ok(Ok(())) => Ok(()),
         Ok(Err(e)) => {
             // At the stage's end: the log says it; the orchestrator may be gone already.
-            stopped(&actor, reports.as_ref(), &e);
+            stopped(&actor, &mut reports, &e);
             last_words += 1;
             Ok(())
         }
@@ -287,7 +287,7 @@ fn write_all(
 /// to it would never arrive).
 fn writer_stopped(
     actor: &Actor,
-    reports: Option<&ControlSender<ReportTopic>>,
+    reports: &mut Reports,
     writer: std::thread::JoinHandle<Result<(), String>>,
 ) -> anyhow::Result<()> {
     stopped(actor, reports, &writer_error(writer)?);
@@ -303,32 +303,39 @@ fn writer_error(writer: std::thread::JoinHandle<Result<(), String>>) -> anyhow::
 }
 
 /// The reports service of the orchestrator (or of the agent on this host, which passes them
-/// on): it journals what the recorder tells it.
-fn reports_sender(actor: &Actor) -> Option<ControlSender<ReportTopic>> {
-    ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::from_secs(5)))
-        .inspect_err(|e| {
-            tracing::error!(
-                "no reports service: the orchestrator will not hear of the recordings: {e}"
-            )
-        })
-        .ok()
+/// on): it journals what the recorder tells it. Opened when first needed, without waiting
+/// (the tapping thread must not stall); a recorder with no orchestrator logs instead.
+#[derive(Default)]
+struct Reports {
+    tx: Option<ControlSender<ReportTopic>>,
 }
 
-/// Tells the orchestrator `report`; a failure is logged (the recording goes on).
-fn tell(reports: Option<&ControlSender<ReportTopic>>, report: &Report) {
-    if let Some(Err(e)) = reports.map(|tx| tx.send(report)) {
-        tracing::error!("the orchestrator was not told {report:?}: {e}");
+impl Reports {
+    /// Tells the orchestrator `report`; a failure is logged (the recording goes on).
+    fn tell(&mut self, actor: &Actor, report: &Report) {
+        if self.tx.is_none() {
+            match ControlSender::<ReportTopic>::open(actor, Role::Connect(Duration::ZERO)) {
+                Ok(tx) => self.tx = Some(tx),
+                Err(e) => {
+                    tracing::error!("the orchestrator was not told {report:?}: {e}");
+                    return;
+                }
+            }
+        }
+        if let Some(Err(e)) = self.tx.as_ref().map(|tx| tx.send(report)) {
+            tracing::error!("the orchestrator was not told {report:?}: {e}");
+        }
     }
 }
 
 /// Says why the recording stopped: in the log, and to the orchestrator, which journals it.
-fn stopped(actor: &Actor, reports: Option<&ControlSender<ReportTopic>>, why: &str) {
+fn stopped(actor: &Actor, reports: &mut Reports, why: &str) {
     tracing::error!(rig = actor.rig(), "recording stopped: {why}");
     let report = Report::RecordingStopped {
         rig: actor.rig().to_string(),
         reason: why.to_string(),
     };
-    tell(reports, &report);
+    reports.tell(actor, &report);
 }
 
 /// After a stopped recording: the rig's other actors go on, and so does the recorder's
