@@ -880,25 +880,38 @@ fn a_real_rig_on_an_agent_runs_s0_there_and_is_left_safe_on_a_partition() {
     until(LIMIT, "a trial of the rig on A", || {
         journal_text().contains("\"event\":\"trial\"") && learners_of(a) > 0
     });
-    // Every process of the rig runs on A, none on the orchestrator's host.
-    let rig_procs: Vec<(u32, Vec<String>)> = processes_with_arg(&format!("temper_{a}_a1_"))
-        .into_iter()
-        .filter(|(_, args)| args.get(1).is_some_and(|x| x == "actor"))
-        .collect();
-    let kinds: std::collections::BTreeSet<&str> = rig_procs
-        .iter()
-        .filter_map(|(_, args)| args.get(2).map(String::as_str))
-        .collect();
-    for kind in [
+    // Every process of the rig runs on A, none on the orchestrator's host. Seen over a few
+    // looks: a run's learner exits at its lease's end, and the next one starts after.
+    let wanted = [
         "presenter",
         "gripper-driver",
         "arm-driver",
         "camera",
         "learner",
-    ] {
-        assert!(kinds.contains(kind), "no {kind} on A: {kinds:?}");
-    }
-    assert!(rig_procs.iter().all(|(pid, _)| lab.runs_on(*pid, "A")));
+    ];
+    let mut kinds = std::collections::BTreeSet::new();
+    until(
+        Duration::from_secs(60),
+        "each rig actor and a learner on A",
+        || {
+            for (pid, args) in processes_with_arg(&format!("temper_{a}_a1_")) {
+                if args.get(1).is_some_and(|x| x == "actor") && lab.runs_on(pid, "A") {
+                    kinds.insert(args[2].clone());
+                }
+            }
+            wanted.iter().all(|k| kinds.contains(*k))
+        },
+    );
+    let elsewhere: Vec<(u32, Vec<String>)> = processes_with_arg(&format!("temper_{a}_a1_"))
+        .into_iter()
+        .filter(|(pid, args)| args.get(1).is_some_and(|x| x == "actor") && !lab.runs_on(*pid, "A"))
+        // Not one that exited meanwhile.
+        .filter(|(pid, _)| Path::new(&format!("/proc/{pid}")).exists())
+        .collect();
+    assert!(
+        elsewhere.is_empty(),
+        "rig processes not on A: {elsewhere:?}"
+    );
 
     lab.partition("A");
     until(
