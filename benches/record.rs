@@ -2,8 +2,9 @@
 //! recording, in the same run, alternating, on the same rig processes an experiment starts.
 //!
 //! 1. **S1 step** (learner → gripper driver → simulator and back, blocking waits): p50 and
-//!    p99 with a rig recorder tapping every service of the rig, against none. Target: within
-//!    10 %.
+//!    p99 with a rig recorder tapping every service of the rig, against none, the loop on one
+//!    CPU and the recorder on the others (as `[[rigs]] cpus` places a rig and its recorder).
+//!    Target: within 10 %.
 //! 2. **S0 trials/s** (the whole trial: scene, frames, perception, pairs, arm and gripper):
 //!    with and without a recorder. Target: within 5 %.
 //! 3. **The recorder's CPU** while recording each, in cores (its utime + stime over the wall
@@ -36,6 +37,9 @@ type Res<T> = Result<T, Box<dyn Error>>;
 
 const TEMPER: &str = env!("CARGO_BIN_EXE_temper");
 
+/// Time for a recorder to tap a rig's services once they exist (with and without one).
+const TAPPED: Duration = Duration::from_millis(300);
+
 fn quick() -> bool {
     std::env::args().any(|a| a == "--quick")
         || std::env::var("TEMPER_BENCH_QUICK").is_ok_and(|v| v == "1")
@@ -67,8 +71,8 @@ struct Recorder {
 }
 
 impl Recorder {
-    fn start(domain: &str, rig: &str, dir: &Path) -> Res<Self> {
-        let config = serde_json::json!({ "dir": dir }).to_string();
+    fn start(domain: &str, rig: &str, dir: &Path, rig_cpus: &[usize]) -> Res<Self> {
+        let config = serde_json::json!({ "dir": dir, "rig_cpus": rig_cpus }).to_string();
         let process = ActorProcess::spawn(
             Path::new(TEMPER),
             ActorKind::Recorder,
@@ -153,7 +157,15 @@ struct Measured<T> {
     lost: u64,
 }
 
-fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -> Res<Measured<T>> {
+/// The CPU the rig's loop runs on (its recorder on the others), or anywhere.
+type Pinned = Option<usize>;
+
+fn with_rig<T>(
+    index: usize,
+    record: bool,
+    pinned: Pinned,
+    f: impl FnOnce(&Context) -> Res<T>,
+) -> Res<Measured<T>> {
     let domain = Domain::for_this_process(&format!("rec{index}"))?;
     let scratch = scratch(&format!("rec{index}"))?;
     let rig = format!("bench{index}");
@@ -162,6 +174,7 @@ fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -
             domain.prefix(),
             &rig,
             &scratch.join("recording"),
+            &pinned.map_or(Vec::new(), |cpu| vec![cpu]),
         )?)
     } else {
         None
@@ -169,7 +182,7 @@ fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -
     let ctx = Context {
         domain: &domain,
         scratch: &scratch,
-        peer_cpu: None,
+        peer_cpu: pinned,
         warmup: 100,
         index,
         temper: Some(Path::new(TEMPER)),
@@ -177,8 +190,19 @@ fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -
     let pid = recorder.as_ref().map(|r| r.process.pid());
     let mut cpu = None;
     let result = as_a_run(domain.prefix(), &rig, || {
+        // The measuring thread is the loop's learner: on the loop's CPU, then back.
+        let allowed = temper_runtime::placement::allowed_cpus();
+        if let Some(cpu) = pinned {
+            temper_bench::placement::pin_current(cpu)?;
+        }
         let (c0, t0) = (pid.map(cpu_s), Instant::now());
-        let r = f(&ctx)?;
+        let r = f(&ctx);
+        if pinned.is_some() {
+            let all = temper_runtime::placement::cpu_set(&allowed)
+                .map_err(|c| format!("cpu {c} is out of range"))?;
+            temper_runtime::placement::apply(&all)?;
+        }
+        let r = r?;
         cpu = c0
             .zip(pid)
             .map(|(c0, p)| (cpu_s(p) - c0) / t0.elapsed().as_secs_f64());
@@ -198,26 +222,32 @@ fn with_rig<T>(index: usize, record: bool, f: impl FnOnce(&Context) -> Res<T>) -
     })
 }
 
-fn s1_step(index: usize, record: bool, samples: usize) -> Res<Measured<Summary>> {
-    with_rig(index, record, |ctx| {
+fn s1_step(index: usize, record: bool, samples: usize, pinned: Pinned) -> Res<Measured<Summary>> {
+    with_rig(index, record, pinned, |ctx| {
         Ok(temper_bench::s1::with_process_epochs(
             ctx,
             Path::new(TEMPER),
             WaitMode::Blocking,
             "s1 step".into(),
-            |rt| measure(rt, ctx.warmup, samples),
+            |rt| {
+                // In an experiment the rig's services are there before a run (its self-test
+                // comes first): the recorder has tapped them, some 2 ms each.
+                std::thread::sleep(TAPPED);
+                measure(rt, ctx.warmup, samples)
+            },
         )?)
     })
 }
 
 fn s0_rate(index: usize, record: bool, trials: usize) -> Res<Measured<f64>> {
-    with_rig(index, record, |ctx| {
+    with_rig(index, record, None, |ctx| {
         Ok(temper_bench::s0::with_process_trials(
             ctx,
             Path::new(TEMPER),
             WaitMode::Blocking,
             10,
             |t| {
+                std::thread::sleep(TAPPED);
                 measure(t, 10, 0)?;
                 let start = Instant::now();
                 measure(t, 0, trials)?;
@@ -273,7 +303,19 @@ fn main() -> Res<()> {
         (3, 20_000, 300)
     };
     let mut md = String::new();
+    // The S1 loop on one CPU and the recorder on the others, as `[[rigs]] cpus = [1]` places
+    // them (the S0 trial's seven processes need both CPUs: not pinned).
+    let pinned = temper_bench::placement::pair_cpus(&temper_runtime::placement::allowed_cpus())
+        .map(|(_, loop_cpu)| loop_cpu);
     let _ = writeln!(md, "## Recording cost\n\nMachine: {machine}\n");
+    if let Some(cpu) = pinned {
+        let _ = writeln!(
+            md,
+            "S1: the loop (learner, gripper driver, simulator) on CPU {cpu} and the recorder on the \
+             others, as `[[rigs]] cpus = [{cpu}]` places them, with and without recording; S0: not \
+             pinned.\n"
+        );
+    }
     let _ = writeln!(
         md,
         "| measure | not recording | recording | ratio | target |\n|---|---:|---:|---:|---|"
@@ -290,8 +332,8 @@ fn main() -> Res<()> {
         Vec::new(),
     );
     for rep in 0..reps {
-        let off = s1_step(rep * 4, false, steps)?;
-        let on = s1_step(rep * 4 + 1, true, steps)?;
+        let off = s1_step(rep * 4, false, steps, pinned)?;
+        let on = s1_step(rep * 4 + 1, true, steps, pinned)?;
         off50.push(off.result.p50 as f64 / 1e3);
         on50.push(on.result.p50 as f64 / 1e3);
         off99.push(off.result.p99 as f64 / 1e3);

@@ -39,8 +39,10 @@ impl Qos {
     /// The queue of a rig's recorder on a service of this QoS: deep enough for any burst of
     /// the control loop between two of its polls, so it never makes a publisher overwrite a
     /// sample it has not read. Every service allows it (its largest subscriber queue); the
-    /// actors' own queues stay at [`Qos::buffer`].
-    pub const RECORDER_BUFFER: usize = 64;
+    /// actors' own queues stay at [`Qos::buffer`]. 256: some 14 ms of a service at the S1
+    /// step's full simulated speed (18,000 a second), against the few ms a busy machine may
+    /// keep the recorder's tapping thread from its core.
+    pub const RECORDER_BUFFER: usize = 256;
 
     /// The largest subscriber queue a service of this QoS allows (see [`Qos::RECORDER_BUFFER`]).
     pub const fn max_buffer(&self) -> usize {

@@ -27,6 +27,9 @@ pub struct RecorderConfig {
     /// The configuration of each of the rig's actors (by kind name, `--config` JSON), kept in
     /// every recording so a replay starts the actor as it ran.
     pub actors: std::collections::BTreeMap<String, String>,
+    /// The CPUs the rig's actors run on (`[[rigs]] cpus`): the recorder runs on the others,
+    /// if this host has any, so it never takes a core from the loop; empty: any CPU.
+    pub rig_cpus: Vec<usize>,
 }
 
 impl Default for RecorderConfig {
@@ -39,6 +42,7 @@ impl Default for RecorderConfig {
             compression: Compression::default(),
             chunk_bytes: 1 << 20,
             actors: Default::default(),
+            rig_cpus: Vec::new(),
         }
     }
 }

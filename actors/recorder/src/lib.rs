@@ -33,7 +33,7 @@ use topics::Captured;
 
 /// How often the recorder looks for services it has not tapped yet.
 const ATTACH_EVERY: Duration = Duration::from_millis(20);
-/// The pause between two passes over the taps: well below the time a tap's queue (64
+/// The pause between two passes over the taps: well below the time a tap's queue (256
 /// messages, 8 clouds) takes to fill.
 const IDLE: Duration = Duration::from_millis(1);
 /// Samples read in one pass from which the next pass follows at once (a burst may be filling
@@ -60,11 +60,14 @@ const ON_TIME: Duration = Duration::from_millis(50);
 /// compression, the files) runs at `SCHED_IDLE` while it keeps up, so it takes only a core no
 /// rig actor wants and a waking actor preempts it at once; it is raised to the normal
 /// priority while more than [`BEHIND`] bytes, or a batch older than [`LATE`], wait for it,
-/// and when the recorder stops. A busy machine never starves it.
+/// and when the recorder stops. A busy machine never starves it. A rig placed on some CPUs
+/// (`[[rigs]] cpus`) has its recorder on the others.
 pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let cfg: RecorderConfig = args.parse_config()?;
     cfg.validate()?;
     let actor = Actor::start(ActorKind::Recorder, args)?;
+    // Before the writer starts: it inherits the placement.
+    away_from(&cfg.rig_cpus)?;
     let mut sources = topics::sources(&actor, |p| cfg.keeps_topic(p))?;
     let (tx, rx) = mpsc::sync_channel::<Vec<Captured>>(QUEUED_BATCHES);
     // What the writer has to tell the orchestrator (each run's file as the run leaves).
@@ -85,14 +88,20 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
     let mut writer_priority = Priority::of(writer_tid);
     let mut attached = vec![false; sources.len()];
     let mut pending: Vec<Captured> = Vec::new();
-    let mut looked = Instant::now() - ATTACH_EVERY;
+    let (mut looked, mut look_now) = (Instant::now(), true);
     loop {
         let last = actor.shutdown_requested();
-        if looked.elapsed() >= ATTACH_EVERY {
-            looked = Instant::now();
+        if look_now || looked.elapsed() >= ATTACH_EVERY {
+            (looked, look_now) = (Instant::now(), false);
             for (s, a) in sources.iter_mut().zip(attached.iter_mut()) {
                 if !*a {
                     *a = s.attach(&actor)?;
+                    // Subscribing maps the service's memory (some 2 ms): one a pass, so the
+                    // taps attached already are read in between, and the next pass goes on.
+                    if *a {
+                        look_now = true;
+                        break;
+                    }
                 }
             }
         }
@@ -164,6 +173,28 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         std::thread::sleep(Duration::from_millis(100));
     }
     result
+}
+
+/// Moves this thread (and the threads it starts) off `rig_cpus`, onto the CPUs it may use
+/// that the rig does not; stays put when there are none.
+fn away_from(rig_cpus: &[usize]) -> anyhow::Result<()> {
+    use temper_runtime::placement;
+    if rig_cpus.is_empty() {
+        return Ok(());
+    }
+    let others: Vec<usize> = placement::allowed_cpus()
+        .into_iter()
+        .filter(|c| !rig_cpus.contains(c))
+        .collect();
+    if others.is_empty() {
+        tracing::info!("the rig has every CPU here: the recorder shares them");
+        return Ok(());
+    }
+    let set = placement::cpu_set(&others)
+        .map_err(|c| anyhow::anyhow!("cpu {c} is beyond what an affinity set holds"))?;
+    placement::apply(&set)?;
+    tracing::debug!(?others, "the recorder runs off the rig's CPUs");
+    Ok(())
 }
 
 /// What waits for the writer, as the tapping thread sees it.
@@ -346,4 +377,27 @@ fn idle_until_shutdown(actor: &Actor) -> anyhow::Result<()> {
         std::thread::sleep(Duration::from_millis(50));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_recorder_moves_off_the_rigs_cpus_and_stays_when_it_has_no_other() {
+        let allowed = temper_runtime::placement::allowed_cpus();
+        std::thread::spawn(move || {
+            // The rig on every CPU: nowhere to go.
+            away_from(&allowed).unwrap();
+            assert_eq!(temper_runtime::placement::allowed_cpus(), allowed);
+            if let [rig, rest @ ..] = allowed.as_slice()
+                && !rest.is_empty()
+            {
+                away_from(&[*rig]).unwrap();
+                assert_eq!(temper_runtime::placement::allowed_cpus(), rest);
+            }
+        })
+        .join()
+        .unwrap();
+    }
 }

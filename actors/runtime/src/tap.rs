@@ -4,7 +4,7 @@
 //! A tap on the data plane never creates a service. It subscribes once the service exists, and for a request
 //! service (one whose sender checks that someone receives) only once the serving actor has
 //! subscribed: otherwise a learner's "is the gripper driver there?" would be answered by the
-//! recorder. Its queue is [`Qos::RECORDER_BUFFER`] deep (a slice service's: two), and every
+//! recorder. Its queue is [`Qos::RECORDER_BUFFER`] deep (a slice service's: eight), and every
 //! sample carries the id of the publisher that sent it, so the recorder can find gaps in each
 //! publisher's [`Header::sent`] count.
 //!

@@ -146,6 +146,7 @@ pub(crate) fn rig_actors(
     // The recorder last: it taps the services the others serve.
     if let Some(record) = &exp.record {
         let mut cfg = record.recorder(rig.id(), out)?;
+        cfg.rig_cpus = rig.cpus().to_vec();
         cfg.actors = actors
             .iter()
             .map(|(k, c)| (k.name().to_string(), c.clone()))

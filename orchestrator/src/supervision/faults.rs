@@ -38,7 +38,11 @@ impl Supervisor<'_> {
                     ActorKind::GripperDriver | ActorKind::ArmDriver => rig.driver_spin_us(),
                     _ => 0,
                 },
-                cpus: rig.cpus().to_vec(),
+                // The recorder places itself, off the rig's CPUs (see its `rig_cpus`).
+                cpus: match kind {
+                    ActorKind::Recorder => Vec::new(),
+                    _ => rig.cpus().to_vec(),
+                },
                 host: self.stage.hosts.get(rig.id()).cloned(),
             };
             let p = self.procs.spawn(
