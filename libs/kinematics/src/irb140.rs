@@ -65,48 +65,27 @@ pub struct DhLink {
     pub offset: f64,
 }
 
+/// One row of the table: a, alpha, d, offset.
+const fn dh(a: f64, alpha: f64, d: f64, offset: f64) -> DhLink {
+    DhLink {
+        a,
+        alpha,
+        d,
+        offset,
+    }
+}
+
+const H: f64 = std::f64::consts::FRAC_PI_2;
+
 /// The chain, axis 1 first (`docs/irb140.md`).
-pub const DH: [DhLink; JOINT_COUNT] = {
-    const H: f64 = std::f64::consts::FRAC_PI_2;
-    [
-        DhLink {
-            a: SHOULDER_OFFSET_M,
-            alpha: -H,
-            d: SHOULDER_HEIGHT_M,
-            offset: 0.0,
-        },
-        DhLink {
-            a: UPPER_ARM_M,
-            alpha: 0.0,
-            d: 0.0,
-            offset: -H,
-        },
-        DhLink {
-            a: 0.0,
-            alpha: -H,
-            d: 0.0,
-            offset: 0.0,
-        },
-        DhLink {
-            a: 0.0,
-            alpha: H,
-            d: FOREARM_M,
-            offset: 0.0,
-        },
-        DhLink {
-            a: 0.0,
-            alpha: -H,
-            d: 0.0,
-            offset: 0.0,
-        },
-        DhLink {
-            a: 0.0,
-            alpha: 0.0,
-            d: FLANGE_M,
-            offset: 0.0,
-        },
-    ]
-};
+pub const DH: [DhLink; JOINT_COUNT] = [
+    dh(SHOULDER_OFFSET_M, -H, SHOULDER_HEIGHT_M, 0.0),
+    dh(UPPER_ARM_M, 0.0, 0.0, -H),
+    dh(0.0, -H, 0.0, 0.0),
+    dh(0.0, H, FOREARM_M, 0.0),
+    dh(0.0, -H, 0.0, 0.0),
+    dh(0.0, 0.0, FLANGE_M, 0.0),
+];
 
 fn link(l: &DhLink, theta: f64) -> Isometry3<f64> {
     let turn = Isometry3::from_parts(
