@@ -9,8 +9,9 @@ use temper_recording::{
     ChannelKind, Compression, Recording, RecordingError, Writer, export_csv, read,
 };
 
-fn recording() -> Recording {
-    let path = common::scratch("export.mcap");
+/// The recording, written to a file of `test`'s own (the tests run in parallel).
+fn recording(test: &str) -> Recording {
+    let path = common::scratch(&format!("export-{test}.mcap"));
     let mut w = Writer::create(&path, Compression::Zstd, 1 << 20, &BTreeMap::new()).unwrap();
     let trial = w
         .channel(
@@ -56,7 +57,7 @@ fn recording() -> Recording {
 #[test]
 fn numbers_and_booleans_become_columns_in_document_order() {
     let mut out = Vec::new();
-    let rows = export_csv(&recording(), "learner/trial", &mut out).unwrap();
+    let rows = export_csv(&recording("columns"), "learner/trial", &mut out).unwrap();
     assert_eq!(rows, 3);
     let text = String::from_utf8(out).unwrap();
     let want = "\
@@ -70,7 +71,7 @@ log_time_ns,trial,success,position.0,position.1,position.2,q.pick,q.skip
 
 #[test]
 fn an_unknown_topic_lists_the_topics() {
-    let err = export_csv(&recording(), "learner/trials", Vec::new()).unwrap_err();
+    let err = export_csv(&recording("unknown"), "learner/trials", Vec::new()).unwrap_err();
     assert!(matches!(err, RecordingError::UnknownTopic { .. }), "{err}");
     let text = err.to_string();
     assert!(text.contains("`learner/trials`"), "{text}");
@@ -82,7 +83,7 @@ fn an_unknown_topic_lists_the_topics() {
 
 #[test]
 fn a_raw_channel_is_not_json() {
-    let err = export_csv(&recording(), "raw/learner/trial", Vec::new()).unwrap_err();
+    let err = export_csv(&recording("raw"), "raw/learner/trial", Vec::new()).unwrap_err();
     assert!(matches!(err, RecordingError::NotJson { .. }), "{err}");
     let text = err.to_string();
     assert!(
@@ -98,7 +99,7 @@ fn a_raw_channel_is_not_json() {
 
 #[test]
 fn a_message_that_is_not_json_is_named() {
-    let mut recording = recording();
+    let mut recording = recording("not-json");
     let bad = recording
         .messages
         .iter_mut()
