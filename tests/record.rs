@@ -31,8 +31,18 @@ fn s0_experiment(dir: &Path, name: &str, seeds: u32) -> PathBuf {
          objects = [\"cube\", \"ball\"]\nseeds = {seeds}\nresolution = [160, 120]\n\
          min_cluster_points = 250\n\n[[graspability.methods]]\nmethod = \"M3\"\n",
     );
+    // Placed as the README advises a recorded rig: the rigs' actors on the last CPU, so the
+    // recorders have the others to themselves (two rigs' fourteen processes on two cores
+    // would starve a recorder now and then, and it would count a frame lost).
+    let cpus = temper_runtime::placement::allowed_cpus();
+    let placed = match cpus.as_slice() {
+        [_, .., last] => format!("cpus = [{last}]\n"),
+        _ => String::new(),
+    };
     for r in 0..2 {
-        text.push_str(&format!("\n[[rigs]]\nid = \"rig{r}\"\nkind = \"sim\"\n"));
+        text.push_str(&format!(
+            "\n[[rigs]]\nid = \"rig{r}\"\nkind = \"sim\"\n{placed}"
+        ));
     }
     let path = dir.join(format!("{name}.toml"));
     std::fs::write(&path, text).unwrap();
