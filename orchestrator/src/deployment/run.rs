@@ -262,7 +262,7 @@ impl Live {
                 Inbound::Remote { report, host, .. } => (report, Some(host)),
                 _ => continue,
             };
-            match crate::record::journal::recorded(&report, host) {
+            match crate::record::journal::recorded(&report, host.as_deref()) {
                 Some(event) => self.journal.append(&event)?,
                 None => {
                     journal_record(&self.runs, &mut self.seen, &mut self.journal, report)?;

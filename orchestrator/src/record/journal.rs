@@ -16,7 +16,7 @@ pub const JOURNAL_FILE: &str = "journal.jsonl";
 
 /// The journal's event for a recorder's [`Report::Recorded`] from `host` (none: this one);
 /// none for any other report.
-pub fn recorded(report: &Report, host: Option<String>) -> Option<Event> {
+pub fn recorded(report: &Report, host: Option<&str>) -> Option<Event> {
     let Report::Recorded {
         rig,
         run_id,
@@ -31,7 +31,7 @@ pub fn recorded(report: &Report, host: Option<String>) -> Option<Event> {
     Some(Event::Recorded {
         rig: rig.clone(),
         run_id: run_id.clone(),
-        host,
+        host: host.map(str::to_string),
         file: file.clone(),
         bytes: *bytes,
         messages: *messages,

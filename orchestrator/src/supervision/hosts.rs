@@ -16,7 +16,7 @@ impl Supervisor<'_> {
         report: Report,
         checkpoint: Option<Vec<u8>>,
     ) -> Step {
-        if let Some(event) = journal::recorded(&report, Some(host.clone())) {
+        if let Some(event) = journal::recorded(&report, Some(&host)) {
             self.journal.append(&event)?;
             return Ok(None);
         }
