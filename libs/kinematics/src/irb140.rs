@@ -331,6 +331,21 @@ pub fn ik(pose: &Isometry3<f64>, seed: &Joints) -> Result<Joints, IkError> {
         .expect("ik_all returns at least one"))
 }
 
+/// The flange pose that puts a tool point `tcp_m` (flange frame, m) at `point_m` (base frame)
+/// with the tool pointing straight down: the flange's z along the base's −z, its x along the
+/// base's x (a half turn about x).
+pub fn tool_down(point_m: [f64; 3], tcp_m: [f64; 3]) -> Isometry3<f64> {
+    let rotation = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI);
+    let flange = Vector3::from(point_m) - rotation * Vector3::from(tcp_m);
+    Isometry3::from_parts(Translation3::from(flange), rotation)
+}
+
+/// Where the tool point `tcp_m` (flange frame, m) is in the base frame at `q`.
+pub fn tool_point(q: &Joints, tcp_m: [f64; 3]) -> [f64; 3] {
+    let p = fk(q) * Point3::from(tcp_m);
+    [p.x, p.y, p.z]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -455,5 +470,26 @@ mod tests {
         );
         let e = check_limits(&[0.0, f64::NAN, 0.0, 0.0, 0.0, 0.0]).unwrap_err();
         assert!(e.to_string().starts_with("axis 2 is not finite"), "{e}");
+    }
+
+    #[test]
+    fn a_tool_pointing_down_reaches_the_table_and_comes_back_through_fk() {
+        let tcp = [0.0, 0.0, 0.15];
+        let seed = [0.0, 0.0, 0.0, 0.0, H, 0.0];
+        for point in [
+            [0.5, 0.0, 0.02],
+            [0.35, 0.0, 0.5],
+            [0.3, -0.35, 0.4],
+            [0.75, 0.0, 0.0],
+        ] {
+            let q = ik(&tool_down(point, tcp), &seed).unwrap();
+            let back = tool_point(&q, tcp);
+            for (a, b) in back.iter().zip(point) {
+                assert!((a - b).abs() < 1e-9, "{point:?} -> {back:?}");
+            }
+            // Pointing down: the flange's z is the base's −z.
+            let z = fk(&q).rotation * Vector3::z();
+            assert!((z.z + 1.0).abs() < 1e-9, "{z:?}");
+        }
     }
 }
