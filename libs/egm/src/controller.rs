@@ -455,8 +455,8 @@ mod tests {
         });
         let before = c.joints();
         c.step();
-        for k in 0..6 {
-            let moved = (c.joints()[k] - before[k]).abs();
+        for (k, b) in before.iter().enumerate() {
+            let moved = (c.joints()[k] - b).abs();
             assert!(
                 moved <= cfg.max_speed_deg_s[k] * 0.004 + 1e-12,
                 "axis {k}: {moved}"
