@@ -10,6 +10,7 @@ use temper_runtime::{Actor, ActorArgs, Flow, Receiver, RuntimeError, Sender};
 
 use crate::coin::backend::ArmBackend;
 use crate::coin::driver::Driver;
+use crate::coin::egm::EgmArm;
 use crate::coin::sim::SimArm;
 use crate::config::{Backend, Config, Mode};
 use crate::graspability::backend::ToolBackend;
@@ -31,6 +32,20 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
                 Err(RuntimeError::Shutdown) => return Ok(()),
                 r => r.context("connecting the sim arm backend to the rig's simulator")?,
             };
+            serve(&actor, Driver::new(s.planner, arm, s.reach_tolerance_m))
+        }
+        (Mode::Coin, Backend::AbbEgm) => {
+            let watch = Box::new(|| {
+                actor.heartbeat();
+                actor.shutdown_requested()
+            });
+            let arm = EgmArm::open(&s.egm, s.planner.tool.tcp_m, s.reply_timeout, watch)
+                .with_context(|| format!("opening the IRB 140's EGM link on {}", s.egm.bind))?;
+            tracing::info!(
+                "EGM link on {}, controller {}",
+                s.egm.bind,
+                s.egm.controller
+            );
             serve(&actor, Driver::new(s.planner, arm, s.reach_tolerance_m))
         }
         (Mode::Graspability, Backend::Sim) => {
@@ -64,6 +79,9 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         // Refused by `Config::validate`.
         (Mode::Coin, Backend::Dynamixel) => {
             anyhow::bail!("the dynamixel arm backend drives S0's Cyton (mode `graspability`)")
+        }
+        (Mode::Graspability, Backend::AbbEgm) => {
+            anyhow::bail!("the abb-egm arm backend drives S1's IRB 140 (mode `coin`)")
         }
     }
 }

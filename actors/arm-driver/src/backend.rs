@@ -63,6 +63,9 @@ pub enum BackendFault {
     /// The actor is shutting down.
     #[error("the arm driver is shutting down")]
     Shutdown,
+    /// The ABB controller faulted, or stopped answering, during an EGM motion (its name).
+    #[error(transparent)]
+    Egm(#[from] temper_egm::MotionFault),
     /// A Dynamixel bus exchange failed (checksum, timeout, error bits, stuck servo, a goal
     /// outside the joint limits, …), with its reason.
     #[error(transparent)]

@@ -6,9 +6,10 @@ use serde::{Deserialize, Serialize};
 use temper_protocol::Seconds;
 use temper_protocol::arm::ArmMotion;
 
+use crate::coin::egm::EgmArmConfig;
 use crate::coin::envelope::{Envelope, EnvelopeError};
 use crate::coin::geometry::RigGeometry;
-use crate::coin::planner::{Planner, Poses};
+use crate::coin::planner::{Irb140Tool, Planner, Poses};
 use crate::graspability::dynamixel::ArmDynamixel;
 use crate::graspability::motion::{MotionConfig, MotionConfigError};
 
@@ -22,6 +23,9 @@ pub enum Backend {
     /// S0's Cyton on a Dynamixel bus ([`crate::DynamixelJoints`], `graspability` mode only:
     /// S1's ABB arm has no Dynamixel bus), configured by `dynamixel`.
     Dynamixel,
+    /// S1's ABB IRB 140 over Externally Guided Motion ([`crate::EgmArm`], `coin` mode only),
+    /// configured by `egm`.
+    AbbEgm,
 }
 
 /// Which rig the driver serves: the goals it answers and the arm it moves.
@@ -50,6 +54,10 @@ pub struct Config {
     pub geometry: RigGeometry,
     /// Home, away and over-target poses.
     pub poses: Poses,
+    /// S1: the tool on the IRB 140 (every goal's axes, on either backend).
+    pub tool: Irb140Tool,
+    /// S1: the IRB 140's EGM link (`backend = "abb-egm"`).
+    pub egm: EgmArmConfig,
     /// How long to wait at start for the backend (the simulator) to appear, s.
     pub connect_timeout_s: Seconds,
     /// How long one motion may take before it is a fault, s.
@@ -74,6 +82,8 @@ impl Default for Config {
             envelope: Envelope::default(),
             geometry: RigGeometry::default(),
             poses: Poses::default(),
+            tool: Irb140Tool::default(),
+            egm: EgmArmConfig::default(),
             connect_timeout_s: Seconds::lit(10.0),
             reply_timeout_s: Seconds::lit(10.0),
             reach_tolerance_m: 0.005,
@@ -105,6 +115,8 @@ pub struct Settings {
     pub motion: MotionConfig,
     /// The Cyton's Dynamixel bus, validated in `graspability` mode.
     pub dynamixel: ArmDynamixel,
+    /// The IRB 140's EGM link, validated with `backend = "abb-egm"`.
+    pub egm: EgmArmConfig,
 }
 
 /// A configuration value that cannot be used.
@@ -130,6 +142,9 @@ pub enum ConfigError {
     /// The Dynamixel backend is unusable (or asked for in `coin` mode).
     #[error("`dynamixel`: {0}")]
     Dynamixel(String),
+    /// The EGM backend or the IRB 140's tool is unusable (or EGM asked for in S0).
+    #[error("{0}")]
+    Egm(String),
     /// A tolerance is not positive.
     #[error("`{field}` = {value} must be a positive number")]
     NotPositive {
@@ -157,15 +172,24 @@ impl Config {
         if !self.poses.over_target_height_m.is_finite() {
             return Err(ConfigError::NotFinite("poses.over_target_height_m"));
         }
+        if let Some(p) = self.tool.problem() {
+            return Err(ConfigError::Egm(format!("`tool`: {p}")));
+        }
         let planner = Planner {
             envelope: self.envelope,
             geometry: self.geometry,
             poses: self.poses,
+            tool: self.tool,
         };
         for (pose, motion) in [("home_m", ArmMotion::Home), ("away_m", ArmMotion::Away)] {
-            planner
+            let goal = planner
                 .plan(motion, [0.0; 2])
                 .map_err(|source| ConfigError::Pose { pose, source })?;
+            if self.mode == Mode::Coin
+                && let Err(e) = planner.tool.goal(goal)
+            {
+                return Err(ConfigError::Egm(format!("`poses.{pose}` is unusable: {e}")));
+            }
         }
         let tol = self.reach_tolerance_m;
         if !(tol.is_finite() && tol > 0.0) {
@@ -187,6 +211,16 @@ impl Config {
                 "drives S0's Cyton (mode `graspability`); S1's ABB arm has no Dynamixel bus".into(),
             ));
         }
+        if self.backend == Backend::AbbEgm {
+            if self.mode != Mode::Coin {
+                return Err(ConfigError::Egm(
+                    "`backend = \"abb-egm\"` drives S1's IRB 140 (mode `coin`); S0's Cyton is on a Dynamixel bus".into(),
+                ));
+            }
+            if let Some(p) = self.egm.problem() {
+                return Err(ConfigError::Egm(p));
+            }
+        }
         // S0 on either backend: the joint grid comes from this section.
         if self.mode == Mode::Graspability
             && let Some(p) = self.dynamixel.problem()
@@ -203,6 +237,7 @@ impl Config {
             orientation_tolerance_rad: deg.to_radians(),
             motion: self.motion.clone(),
             dynamixel: self.dynamixel.clone(),
+            egm: self.egm.clone(),
         })
     }
 }
@@ -248,6 +283,38 @@ mod tests {
                 .unwrap_err()
                 .to_string()
                 .contains("graspability")
+        );
+        let egm: Config = serde_json::from_str(
+            r#"{"backend":"abb-egm","egm":{"bind":"127.0.0.1:6510","controller":"127.0.0.1"}}"#,
+        )
+        .unwrap();
+        assert_eq!(egm.validate().unwrap().backend, Backend::AbbEgm);
+        let s0_egm = Config {
+            mode: Mode::Graspability,
+            ..egm.clone()
+        };
+        assert!(
+            s0_egm
+                .validate()
+                .unwrap_err()
+                .to_string()
+                .contains("S1's IRB 140")
+        );
+        let mut bad = egm.clone();
+        bad.egm.controller = "robot".into();
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("`egm.controller`")
+        );
+        bad = egm;
+        bad.egm.stream.tolerance_deg = -1.0;
+        assert!(
+            bad.validate()
+                .unwrap_err()
+                .to_string()
+                .contains("tolerance_deg")
         );
         let e = serde_json::from_str::<Config>(r#"{"envelope":{"w":[0,1]}}"#).unwrap_err();
         assert!(e.to_string().contains("`w`"), "{e}");

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use temper_sim_world::coin::{ArmConfig, CoinConfig, CoinConfigError, GripperConfig, WorldConfig};
 use temper_sim_world::graspability::{PresentConfig, RigConfig, RigConfigError};
 
-use crate::coin::{SmartCameraConfig, SmartCameraMode};
+use crate::coin::{EgmEmulatorConfig, EgmEmulatorError, SmartCameraConfig, SmartCameraMode};
 use crate::emulated_bus::{ServoBusConfig, ServoBusError};
 
 /// Configuration of the simulator (JSON from `--config`).
@@ -29,6 +29,8 @@ pub struct Config {
     pub s0_rig: RigConfig,
     /// Emulator mode: the rig's servos also as a wire-level Dynamixel bus on a pty.
     pub servo_bus: Option<ServoBusConfig>,
+    /// S1's arm also as an emulated ABB IRB 140 controller running EGM over UDP.
+    pub egm: Option<EgmEmulatorConfig>,
 }
 
 /// A configuration the simulator cannot run with, naming the field.
@@ -51,6 +53,9 @@ pub enum ConfigError {
     /// The `servo_bus` section.
     #[error("invalid simulator configuration: {0}")]
     ServoBus(#[from] ServoBusError),
+    /// The `egm` section.
+    #[error("invalid simulator configuration: {0}")]
+    Egm(#[from] EgmEmulatorError),
 }
 
 impl Config {
@@ -80,6 +85,9 @@ impl Config {
                 return Err(ConfigError::RealtimeBus);
             }
             bus.validate(self.gripper.servo_ids)?;
+        }
+        if let Some(egm) = &self.egm {
+            egm.validate(&self.arm)?;
         }
         Ok(())
     }
@@ -155,5 +163,22 @@ mod tests {
             serde_json::from_str(r#"{"faults":[{"id":1,"kind":"stuck"}]}"#).expect("servo_bus"),
         );
         assert!(invalid(&c).contains("no emulated servo has id 1"));
+        c = Config::default();
+        c.egm = Some(serde_json::from_str(r#"{"sensor":"127.0.0.1:6510"}"#).expect("egm"));
+        assert_eq!(c.validate(), Ok(()));
+        c.egm = Some(serde_json::from_str(r#"{"sensor":"robot"}"#).expect("egm"));
+        assert!(invalid(&c).contains("`egm.sensor`"));
+        c.egm = Some(
+            serde_json::from_str(
+                r#"{"sensor":"127.0.0.1:1","controller":{"faults":[{"kind":"e-stop","motion":0}]}}"#,
+            )
+            .expect("egm"),
+        );
+        assert!(
+            invalid(&c).contains("needs `motion` ≥ 1"),
+            "{}",
+            invalid(&c)
+        );
+        assert!(parse(r#"{"egm":{"sensor":"127.0.0.1:1","controller":{"faults":[{"kind":"meteor","motion":1}]}}}"#).is_err());
     }
 }

@@ -51,6 +51,14 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
         None => None,
     };
 
+    let egm = match &cfg.egm {
+        Some(e) => Some(
+            e.spawn(&cfg.arm, !cfg.realtime, &shared)
+                .context("emulated EGM controller")?,
+        ),
+        None => None,
+    };
+
     let scene_rx = Receiver::<SceneResetTopic>::open(&actor, Role::Serve)?;
     let scene_tx = Sender::<SceneReadyTopic>::open(&actor, Role::Serve)?;
     // The bus's write side first: a driver that sees the state service can already be heard.
@@ -125,10 +133,14 @@ pub fn run(args: &ActorArgs) -> anyhow::Result<()> {
             if buses.as_ref().is_some_and(|b| !b.are_running()) {
                 anyhow::bail!("an emulated servo bus stopped serving");
             }
+            if egm.as_ref().is_some_and(|e| !e.is_running()) {
+                anyhow::bail!("the emulated EGM controller stopped serving");
+            }
             Ok::<_, anyhow::Error>(Flow::Continue)
         },
     );
     drop(buses);
+    drop(egm);
     camera.stop();
     result
 }

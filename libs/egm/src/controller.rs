@@ -135,7 +135,7 @@ impl ControllerConfig {
 }
 
 /// What the controller has counted.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Counts {
     /// Setpoints received (every datagram that decoded as one).
     pub setpoints: u64,
@@ -149,6 +149,8 @@ pub struct Counts {
     pub clamped: u64,
     /// Datagrams that were not a setpoint, or not from the sensor.
     pub malformed: u64,
+    /// The last setpoint received, °.
+    pub last_setpoint: Option<JointsDeg>,
 }
 
 /// The emulated controller.
@@ -251,6 +253,7 @@ impl Controller {
     /// at a setpoint after a stop); each axis is kept within its range.
     pub fn receive(&mut self, s: &Setpoint) {
         self.counts.setpoints += 1;
+        self.counts.last_setpoint = Some(s.joints_deg);
         let follows = self.state.motors == Motors::On
             && self.state.rapid == Rapid::Running
             && self.state.egm != Egm::Error

@@ -181,6 +181,11 @@ impl Follower {
         }
     }
 
+    /// The goal, °.
+    pub fn goal(&self) -> JointsDeg {
+        self.goal
+    }
+
     /// The trajectory, once the controller has been ready to follow it.
     pub fn motion(&self) -> Option<&JointMove> {
         self.motion.as_ref()

@@ -10,8 +10,8 @@ use temper_protocol::s0_world::ObjectKind;
 use crate::experiment::graspability::PairSourceSetting;
 use crate::experiment::real_rig::Present;
 use crate::experiment::{
-    CoinSettings, Experiment, GraspabilitySettings, RigFault, RigSpec, SimRig, SmartCameraMode,
-    Timeouts,
+    ArmBusKind, CoinSettings, Experiment, GraspabilitySettings, RigFault, RigSpec, SimRig,
+    SmartCameraMode, Timeouts,
 };
 use crate::record::runs::{RunSpec, S0RunSpec};
 
@@ -207,11 +207,28 @@ fn sim_rig_actor_configs(rig: &SimRig, t: &Timeouts) -> anyhow::Result<Vec<(Acto
         reply_timeout_s: t.reply_s,
         ..Default::default()
     };
-    let arm = temper_arm_driver::Config {
+    let mut arm = temper_arm_driver::Config {
         connect_timeout_s: t.connect_s,
         reply_timeout_s: t.reply_s,
         ..Default::default()
     };
+    if rig.arm_bus == ArmBusKind::EmulatedEgm {
+        // The driver's EGM port, which the emulated controller streams to (from any port of
+        // loopback's, as a controller on the lab network does from its own address).
+        let sensor = free_udp_port()?;
+        arm.backend = temper_arm_driver::Backend::AbbEgm;
+        arm.egm.bind = sensor.to_string();
+        arm.egm.controller = "127.0.0.1".into();
+        sim.egm = Some(temper_simulator::coin::EgmEmulatorConfig {
+            bind: "127.0.0.1:0".into(),
+            sensor: sensor.to_string(),
+            tcp_m: arm.tool.tcp_m,
+            controller: temper_egm::ControllerConfig {
+                faults: rig.egm_faults.clone(),
+                ..Default::default()
+            },
+        });
+    }
 
     let mut camera = temper_camera::Config::default();
     camera.udp.bind = camera_bind.to_string();

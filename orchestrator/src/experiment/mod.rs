@@ -38,7 +38,7 @@ pub use error::{ExperimentError, Invalid};
 pub use graspability::GraspabilitySettings;
 pub use leases::LeaseSettings;
 pub use real_rig::RealRig;
-pub use rig::{RigFault, RigKind, RigSpec, ServoBusKind, SimRig};
+pub use rig::{ArmBusKind, RigFault, RigKind, RigSpec, ServoBusKind, SimRig};
 pub use supervision::{Restart, Supervision};
 pub use temper_simulator::coin::SmartCameraMode;
 pub use timeouts::Timeouts;

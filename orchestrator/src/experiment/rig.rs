@@ -15,6 +15,8 @@ use super::real_rig::{Present, RealRig};
 /// One rig of the pool.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
+// A handful per experiment, read at start: their size does not matter.
+#[allow(clippy::large_enum_variant)]
 pub enum RigSpec {
     /// `kind = "sim"`.
     Sim(SimRig),
@@ -52,6 +54,17 @@ pub struct SimRig {
     /// simulator's emulated servo bus on a pseudo-terminal, as it would drive a real gripper).
     #[serde(default, skip_serializing_if = "is_default")]
     pub servo_bus: ServoBusKind,
+    /// How a sim S1 rig's arm driver reaches its arm: `"sim"` (the simulator's arm link) or
+    /// `"emulated-egm"` (its ABB EGM backend, over UDP to the simulator's emulated IRB 140
+    /// controller, as it would drive the robot).
+    #[serde(default, skip_serializing_if = "is_default")]
+    pub arm_bus: ArmBusKind,
+    /// With `arm_bus = "emulated-egm"`: controller faults the emulator injects, each
+    /// `{ kind, motion, after_cycles, cycles }` (`kind`: `"lost"`, `"late"`, `"motors-off"`,
+    /// `"e-stop"`, `"collision"`, `"rapid-stop"`, `"egm-stop"`, `"silent"`; `motion`: the
+    /// how-manyth motion since the simulator started, 1 the first).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub egm_faults: Vec<temper_egm::InjectedFault>,
     /// A fault to rehearse on this sim rig: `"lens-cap"` (its depth camera sees nothing, so
     /// its self-test fails and it is quarantined).
     #[serde(default)]
@@ -84,6 +97,17 @@ pub enum ServoBusKind {
     Sim,
     /// The driver's Dynamixel backend over the simulator's emulated bus (a pseudo-terminal).
     EmulatedDynamixel,
+}
+
+/// How a sim S1 rig's arm driver reaches its arm.
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum ArmBusKind {
+    /// The simulator's arm link over iceoryx2 (the driver's `sim` backend).
+    #[default]
+    Sim,
+    /// The driver's ABB EGM backend over UDP to the simulator's emulated IRB 140 controller.
+    EmulatedEgm,
 }
 
 /// Faults a sim rig can rehearse.

@@ -1,7 +1,7 @@
 //! What the types of the experiment file cannot say, checked once after the parse: names and
 //! ids, the kinds and their sections, value ranges, and each rig against the kinds it serves.
 
-use super::{Experiment, ExperimentKind, Invalid, RigSpec, ServoBusKind};
+use super::{ArmBusKind, Experiment, ExperimentKind, Invalid, RigSpec, ServoBusKind};
 
 impl Experiment {
     /// Checks the parsed file; the error names the field.
@@ -122,6 +122,29 @@ impl Experiment {
                             "an emulated Dynamixel bus runs on the orchestrator's host only: \
                              drop `host`/`labels` or use `servo_bus = \"sim\"`",
                         ));
+                    }
+                    if sim.arm_bus == ArmBusKind::EmulatedEgm
+                        && self.kinds().contains(&ExperimentKind::Graspability)
+                    {
+                        return Err(Invalid::rig(
+                            id,
+                            "`arm_bus = \"emulated-egm\"` is S1's ABB IRB 140; S0's Cyton is on \
+                             a Dynamixel bus (`servo_bus = \"emulated-dynamixel\"`)",
+                        ));
+                    }
+                    if sim.arm_bus != ArmBusKind::EmulatedEgm && !sim.egm_faults.is_empty() {
+                        return Err(Invalid::rig(
+                            id,
+                            "`egm_faults` are injected by the emulated EGM controller: they need \
+                             `arm_bus = \"emulated-egm\"`",
+                        ));
+                    }
+                    let controller = temper_egm::ControllerConfig {
+                        faults: sim.egm_faults.clone(),
+                        ..Default::default()
+                    };
+                    if let Some(p) = controller.problem() {
+                        return Err(Invalid::rig(id, format!("`egm_faults`: {p}")));
                     }
                     if !(sim.timing_scale > 0.0 && sim.timing_scale.is_finite()) {
                         return Err(Invalid::rig(

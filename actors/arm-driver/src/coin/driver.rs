@@ -65,8 +65,8 @@ impl<B: ArmBackend> Driver<B> {
         self.backend.set_trace(h.trace_id);
         match self
             .backend
-            .move_to(target)
-            .and_then(|p| self.verify(target, p))
+            .move_to(&target)
+            .and_then(|p| self.verify(target.position_m, p))
         {
             Ok(p) => {
                 tracing::debug!("arm reached {p:?}");
@@ -113,6 +113,7 @@ mod tests {
     use temper_protocol::arm::ArmMotion;
 
     use super::*;
+    use crate::coin::backend::ToolGoal;
 
     /// Records every move; answers with the goal (plus an offset), or fails when told to.
     #[derive(Default)]
@@ -124,7 +125,8 @@ mod tests {
     }
 
     impl ArmBackend for FakeArm {
-        fn move_to(&mut self, t: [f32; 3]) -> Result<[f32; 3], BackendFault> {
+        fn move_to(&mut self, g: &ToolGoal) -> Result<[f32; 3], BackendFault> {
+            let t = g.position_m;
             self.moves.push(t);
             match &self.fail {
                 Some(f) => Err(f.clone()),
@@ -146,6 +148,13 @@ mod tests {
 
     fn outcome(s: &ArmStatus) -> Option<ArmOutcome> {
         ArmOutcome::from_wire(s.outcome)
+    }
+
+    fn near(a: [f32; 3], b: [f32; 3]) {
+        assert!(
+            a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-6),
+            "{a:?} vs {b:?}"
+        );
     }
 
     fn driver(arm: FakeArm) -> Driver<FakeArm> {
@@ -176,21 +185,23 @@ mod tests {
         // Still serving after the refusals.
         let s = d.handle(&goal(4, ArmMotion::OverTarget as u32, [0.0, 0.0]));
         assert_eq!(outcome(&s), Some(ArmOutcome::Reached));
-        assert_eq!(s.position_m, [0.5, 0.0, 0.02]);
+        // Where the IRB 140's axes put the tool: the goal, to f32 (y within 1e-17 of 0).
+        near(s.position_m, [0.5, 0.0, 0.02]);
         assert!(s.reason.is_empty());
         assert_eq!(d.backend().trace, 44);
         let s = d.handle(&goal(5, ArmMotion::Home as u32, [0.0; 2]));
-        assert_eq!(
-            (outcome(&s), s.position_m),
-            (Some(ArmOutcome::Reached), [0.35, 0.0, 0.5])
-        );
+        assert_eq!(outcome(&s), Some(ArmOutcome::Reached));
+        near(s.position_m, [0.35, 0.0, 0.5]);
+        let home = s.position_m;
         // A refusal reports the last known position.
         let s = d.handle(&goal(6, ArmMotion::OverTarget as u32, [0.0, 600.0]));
         assert_eq!(
             (outcome(&s), s.position_m),
-            (Some(ArmOutcome::Refused), [0.35, 0.0, 0.5])
+            (Some(ArmOutcome::Refused), home)
         );
-        assert_eq!(d.backend().moves, vec![[0.5, 0.0, 0.02], [0.35, 0.0, 0.5]]);
+        assert_eq!(d.backend().moves.len(), 2);
+        near(d.backend().moves[0], [0.5, 0.0, 0.02]);
+        near(d.backend().moves[1], [0.35, 0.0, 0.5]);
     }
 
     #[test]
@@ -221,5 +232,26 @@ mod tests {
             s.reason
         );
         assert!((s.position_m[0] - 0.37).abs() < 1e-6);
+    }
+
+    #[test]
+    fn a_goal_the_irb_140_cannot_reach_with_the_tool_down_is_refused_without_moving() {
+        let mut d = driver(FakeArm::default());
+        // Inside the envelope's box, high and near the base: axis 5 would pass 115°.
+        let mut p = Planner::default();
+        p.poses.home_m = [0.15, -0.375, 0.7];
+        let mut d2 = Driver::new(p, FakeArm::default(), 0.005);
+        let s = d2.handle(&goal(1, ArmMotion::Home as u32, [0.0; 2]));
+        assert_eq!(outcome(&s), Some(ArmOutcome::Refused));
+        assert!(
+            s.reason
+                .as_str()
+                .contains("out of the IRB 140's reach with the tool down"),
+            "{:?}",
+            s.reason
+        );
+        assert!(d2.backend().moves.is_empty());
+        let s = d.handle(&goal(1, ArmMotion::Home as u32, [0.0; 2]));
+        assert_eq!(outcome(&s), Some(ArmOutcome::Reached));
     }
 }

@@ -4,14 +4,16 @@
 
 pub mod backend;
 pub mod driver;
+pub mod egm;
 pub mod envelope;
 pub mod geometry;
 pub mod planner;
 pub mod sim;
 
-pub use backend::ArmBackend;
+pub use backend::{ArmBackend, ToolGoal};
 pub use driver::Driver;
+pub use egm::{EgmArm, EgmArmConfig};
 pub use envelope::{Envelope, EnvelopeError};
 pub use geometry::RigGeometry;
-pub use planner::{GoalError, Planner, Poses};
+pub use planner::{GoalError, Irb140Tool, Planner, Poses};
 pub use sim::SimArm;

@@ -7,7 +7,7 @@ use temper_protocol::arm::{SimArmCommand, SimArmCommandTopic, SimArmStateTopic};
 use temper_runtime::{Actor, Receiver, RuntimeError, Sender};
 
 use crate::backend::BackendFault;
-use crate::coin::backend::ArmBackend;
+use crate::coin::backend::{ArmBackend, ToolGoal};
 use crate::sim_link::{fault, open_sim_link};
 
 /// Moves the simulator's arm: one [`SimArmCommand`] per motion, then waits for the
@@ -43,12 +43,12 @@ impl<'a> SimArm<'a> {
 }
 
 impl ArmBackend for SimArm<'_> {
-    fn move_to(&mut self, target_m: [f32; 3]) -> Result<[f32; 3], BackendFault> {
+    fn move_to(&mut self, goal: &ToolGoal) -> Result<[f32; 3], BackendFault> {
         self.seq += 1;
         self.tx
             .request(SimArmCommand {
                 header: Header::new(self.seq, self.trace_id),
-                target_m,
+                target_m: goal.position_m,
             })
             .map_err(fault)?;
         let state = self
