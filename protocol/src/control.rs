@@ -170,6 +170,14 @@ pub enum Report {
         /// Records of the run so far (this lease's and the earlier ones').
         records: u32,
     },
+    /// The learner's attempt failed on its rig (a device's fault, a malformed reply), and it
+    /// exits next: why, naming the device and the fault.
+    Aborted {
+        /// Run id.
+        run_id: String,
+        /// Why.
+        reason: String,
+    },
     /// A rig's self-test ended: `passed`, or the first check that failed in `detail`.
     SelfTest {
         /// The rig instance tested.

@@ -38,7 +38,7 @@ pub use text::Reason;
 pub use topic::{ControlTopic, Qos, Scope, Topic};
 
 /// The protocol version of this build. Bump it whenever a message layout or meaning changes.
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 
 /// Re-exported so payload crates derive `ZeroCopySend` against the same iceoryx2.
 #[cfg(feature = "ipc")]

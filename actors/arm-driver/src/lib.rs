@@ -3,7 +3,10 @@
 //! - [`coin`] (S1): the arm motions of the coin episodes (home, over the coin, away; science §4.8)
 //!   become tool goals in the arm's base frame; every goal outside the safety envelope (a box cut
 //!   by the ABB IRB 140's 810 mm reach, science §5.5) is refused without moving, the rest move on
-//!   the `sim` backend ([`SimArm`]).
+//!   the `sim` backend ([`SimArm`]) or S1's ABB IRB 140 over Externally Guided Motion
+//!   ([`EgmArm`], `temper-egm`). Every goal is solved on the IRB 140 whatever the backend
+//!   ([`Irb140Tool`]): a goal only reachable outside the joint ranges is refused too, and the
+//!   sim arm's tool goes where the real axes would put it.
 //! - [`graspability`] (S0, the Robai Cyton Veta of `temper_kinematics::cyton`): [`plan_grasp`]
 //!   turns a grasp pair and an action (approach ω, slide |R_v|; science §3.1) into a checked
 //!   [`Plan`] of pre-grasp, grasp, lift, retreat and home, and [`joint_trajectory`] times it
@@ -32,7 +35,8 @@ mod sim_link;
 pub use actor::run;
 pub use backend::BackendFault;
 pub use coin::{
-    ArmBackend, Driver, Envelope, EnvelopeError, GoalError, Planner, Poses, RigGeometry, SimArm,
+    ArmBackend, Driver, EgmArm, EgmArmConfig, Envelope, EnvelopeError, GoalError, Irb140Tool,
+    Planner, Poses, RigGeometry, SimArm, ToolGoal,
 };
 pub use config::{Backend, Config, ConfigError, Mode, Settings};
 pub use graspability::{

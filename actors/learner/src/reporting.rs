@@ -58,6 +58,34 @@ impl Reports {
     }
 }
 
+/// The longest text (a self-test's detail, an abort's reason) a report carries, bytes: the
+/// report topic's messages are small.
+pub(crate) const MAX_REPORT_TEXT: usize = 600;
+
+/// `text` cut to at most [`MAX_REPORT_TEXT`] bytes, at a character boundary.
+pub(crate) fn cut_to_report(mut text: String) -> String {
+    if text.len() > MAX_REPORT_TEXT {
+        let mut cut = MAX_REPORT_TEXT;
+        while !text.is_char_boundary(cut) {
+            cut -= 1;
+        }
+        text.truncate(cut);
+    }
+    text
+}
+
+/// Tells the orchestrator why this attempt fails, before the learner exits with the error
+/// (which is what counts: a report that does not arrive is only logged).
+pub(crate) fn report_aborted(tx: &Reports, run_id: &str, why: &dyn std::fmt::Display) {
+    let msg = Report::Aborted {
+        run_id: run_id.to_string(),
+        reason: cut_to_report(why.to_string()),
+    };
+    if let Err(e) = report(tx, &msg) {
+        tracing::warn!("the abort of run {run_id} was not reported: {e:#}");
+    }
+}
+
 /// Sends `msg` to the orchestrator, then to the rig; a report the orchestrator did not
 /// receive is an error, never a silent drop (the rig's copy may have no reader).
 pub(crate) fn report(tx: &Reports, msg: &Report) -> anyhow::Result<()> {

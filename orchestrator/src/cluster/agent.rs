@@ -638,6 +638,7 @@ pub fn run_of(report: &Report) -> Option<&str> {
         Report::Trial { run_id, .. }
         | Report::Finished { run_id, .. }
         | Report::Yielded { run_id, .. }
+        | Report::Aborted { run_id, .. }
         | Report::Started { run_id, .. } => Some(run_id),
         Report::SelfTest { .. } | Report::RecordingStopped { .. } | Report::Recorded { .. } => None,
     }

@@ -41,9 +41,9 @@ pub fn arm_config(arm: &ArmDynamixel) -> temper_arm_driver::Config {
     }
 }
 
-/// A real S1 rig's device actors: the gripper driver and the smart camera's link. S1's arm
-/// (the ABB IRB 140) has no backend in temper, so no arm driver is started (README "Running
-/// on your robot").
+/// A real S1 rig's device actors: the gripper driver, the arm driver on its IRB 140 over EGM
+/// (README "Running on your robot"; a rig without its arm starts none, and `temper run`
+/// refuses it), and the smart camera's link.
 pub fn coin_device_configs(
     rig: &RealRig,
     t: &Timeouts,
@@ -58,18 +58,31 @@ pub fn coin_device_configs(
         depth: None,
         pcd: None,
     };
-    Ok(vec![
-        (ActorKind::GripperDriver, serde_json::to_string(&gripper)?),
-        (ActorKind::Camera, serde_json::to_string(&camera)?),
-    ])
+    let mut actors = vec![(ActorKind::GripperDriver, serde_json::to_string(&gripper)?)];
+    if let Some(egm) = rig.abb_egm() {
+        let arm = temper_arm_driver::Config {
+            backend: temper_arm_driver::Backend::AbbEgm,
+            egm: egm.egm(),
+            tool: egm.tool,
+            connect_timeout_s: t.connect_s,
+            reply_timeout_s: t.reply_s,
+            ..Default::default()
+        };
+        actors.push((ActorKind::ArmDriver, serde_json::to_string(&arm)?));
+    }
+    actors.push((ActorKind::Camera, serde_json::to_string(&camera)?));
+    Ok(actors)
 }
 
 /// A real S0 rig's device actors: the Cyton's gripper and arm drivers on their Dynamixel
 /// buses, and the camera replaying the rig's PCD recordings (perception and grasp planning
 /// follow, as on a sim rig).
 pub fn s0_device_configs(rig: &RealRig, t: &Timeouts) -> anyhow::Result<Vec<(ActorKind, String)>> {
-    let Some(arm) = &rig.arm else {
-        anyhow::bail!("rig {:?} has no [rigs.arm]: it is not an S0 rig", rig.id);
+    let Some(arm) = rig.cyton() else {
+        anyhow::bail!(
+            "rig {:?} has no Cyton [rigs.arm]: it is not an S0 rig",
+            rig.id
+        );
     };
     let gripper = temper_gripper_driver::Config {
         connect_timeout_s: t.connect_s,
@@ -97,8 +110,8 @@ pub fn s0_device_configs(rig: &RealRig, t: &Timeouts) -> anyhow::Result<Vec<(Act
 /// (both fingers within `[closed, open]`); S0's arm bus (joints within science §5.1's limits) and
 /// the gripper's bus (servo 7). Named `gripper` and `arm`.
 pub fn bus_checks(rig: &RealRig) -> anyhow::Result<Vec<(&'static str, BusCheckConfig)>> {
-    let gripper = BusCheckConfig::gripper(&gripper_config(&rig.gripper, rig.arm.is_some()));
-    let Some(arm) = &rig.arm else {
+    let gripper = BusCheckConfig::gripper(&gripper_config(&rig.gripper, rig.cyton().is_some()));
+    let Some(arm) = rig.cyton() else {
         return Ok(vec![("gripper", gripper)]);
     };
     let mut joints =

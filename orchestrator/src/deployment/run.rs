@@ -67,6 +67,7 @@ pub async fn run(exp: &Experiment, out: &Path, resume: bool) -> anyhow::Result<E
                 yielded: false,
                 exited_at: None,
                 revoked: None,
+                failure: None,
                 done: finished_before.contains(s.run_id()),
             })
             .collect(),

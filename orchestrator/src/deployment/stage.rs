@@ -34,6 +34,8 @@ pub(crate) struct RunState {
     pub exited_at: Option<tokio::time::Instant>,
     /// Why its lease was taken back while its learner still ran (it is being killed).
     pub revoked: Option<String>,
+    /// Why its learner said its attempt failed (a device's fault), before it exited.
+    pub failure: Option<String>,
     /// Finished and journaled.
     pub done: bool,
 }

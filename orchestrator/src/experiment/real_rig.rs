@@ -3,18 +3,21 @@
 //!
 //! Each section *is* the configuration its actor already reads, so a lab learns one format:
 //! `gripper.bus` is the gripper driver's `dynamixel` bus, `arm` the arm driver's `dynamixel`
-//! section (the Cyton's bus, joint ids and count mapping), `camera.udp` and `camera.pcd` the
-//! camera actor's `udp` and `pcd` sources. What the rig serves follows from its sections: a rig
-//! with an `arm` is S0's Cyton rig (`graspability`), one without is S1's gripper rig (`coin`).
+//! section (the Cyton's bus, joint ids and count mapping) or, with `kind = "abb-egm"`, its
+//! `egm` link and `tool` (S1's IRB 140), `camera.udp` and `camera.pcd` the camera actor's `udp`
+//! and `pcd` sources. What the rig serves follows from its sections: a rig with the Cyton's
+//! `arm` is S0's Cyton rig (`graspability`); one with the IRB 140's, or none, is S1's rig
+//! (`coin`), and `temper run` drives it only with its arm.
 //!
 //! A real rig runs no simulator. Its scene is reset by whoever `present` names (see
 //! [`Present`] and `crate::deployment::presenter`): the operator, whom temper asks and waits
 //! for, or nobody (`fixed`). Its hard limits stay where the drivers enforce them: the fingers' `[closed, open]`
 //! counts, and the Cyton's science §5.1 joint and gripper limits, mapped to counts by `arm`.
 
-use serde::{Deserialize, Serialize};
-use temper_arm_driver::ArmDynamixel;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+use temper_arm_driver::{ArmDynamixel, EgmArmConfig, Irb140Tool};
 use temper_camera::{PcdReplayConfig, UdpConfig};
+use temper_egm::StreamConfig;
 use temper_gripper_driver::FingerCalibration;
 use temper_protocol::s0_world::ObjectKind;
 use temper_servo_bus::BusConfig;
@@ -30,9 +33,10 @@ pub struct RealRig {
     pub id: String,
     /// Its gripper and the gripper's Dynamixel bus.
     pub gripper: RealGripper,
-    /// S0's Cyton arm: the arm driver's `dynamixel` section.
+    /// Its arm: S0's Cyton on a Dynamixel bus (the arm driver's `dynamixel` section), or S1's
+    /// IRB 140 over EGM (`kind = "abb-egm"`).
     #[serde(default)]
-    pub arm: Option<ArmDynamixel>,
+    pub arm: Option<RealArm>,
     /// Its camera source: `udp` (S1) or `pcd` (S0).
     pub camera: RealCamera,
     /// Who resets its scene: `"operator"` (default) or `"fixed"`.
@@ -51,6 +55,94 @@ pub struct RealRig {
     /// agent's name; its ports and recordings are paths on that host. None: this host.
     #[serde(default)]
     pub host: Option<String>,
+}
+
+/// A real rig's arm.
+#[derive(Debug, Clone, PartialEq)]
+pub enum RealArm {
+    /// S0's Cyton on its Dynamixel bus: a `[rigs.arm]` without `kind`.
+    Cyton(ArmDynamixel),
+    /// S1's ABB IRB 140 over Externally Guided Motion: `kind = "abb-egm"`.
+    AbbEgm(AbbEgmArm),
+}
+
+/// S1's IRB 140 over EGM (`[rigs.arm] kind = "abb-egm"`): the link, and the tool it carries.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct AbbEgmArm {
+    /// Where temper listens for the controller: the address and port its UDPUC device sends
+    /// to (README "Running on your robot": the RAPID side).
+    pub bind: String,
+    /// The controller's IP (or IP:port): only its datagrams are read.
+    pub controller: String,
+    /// How motions are streamed: `cycle_s` must be the RAPID module's `\SampleRate`, and
+    /// `max_speed_deg_s`, `tolerance_deg`, `settle_s`, `no_feedback_cycles`, `ready_s` as the
+    /// arm driver's defaults unless given.
+    #[serde(default)]
+    pub stream: StreamConfig,
+    /// The tool point on the flange and the branch of every goal's axes.
+    #[serde(default)]
+    pub tool: Irb140Tool,
+}
+
+impl AbbEgmArm {
+    /// The arm driver's `egm` section.
+    pub fn egm(&self) -> EgmArmConfig {
+        EgmArmConfig {
+            bind: self.bind.clone(),
+            controller: self.controller.clone(),
+            stream: self.stream.clone(),
+        }
+    }
+}
+
+impl Serialize for RealArm {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            RealArm::Cyton(c) => c.serialize(s),
+            RealArm::AbbEgm(a) => {
+                #[derive(Serialize)]
+                struct Tagged<'a> {
+                    kind: &'static str,
+                    #[serde(flatten)]
+                    arm: &'a AbbEgmArm,
+                }
+                Tagged {
+                    kind: "abb-egm",
+                    arm: a,
+                }
+                .serialize(s)
+            }
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for RealArm {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        use serde::de::Error as _;
+        let mut table = toml::Table::deserialize(d)?;
+        let kind = match table.remove("kind") {
+            None => None,
+            Some(toml::Value::String(k)) => Some(k),
+            Some(other) => {
+                return Err(D::Error::custom(format!(
+                    "`arm.kind` = {other} is not a name: \"abb-egm\" for S1's IRB 140, none for S0's Cyton"
+                )));
+            }
+        };
+        match kind.as_deref() {
+            None => ArmDynamixel::deserialize(table)
+                .map(RealArm::Cyton)
+                .map_err(D::Error::custom),
+            Some("abb-egm") => AbbEgmArm::deserialize(table)
+                .map(RealArm::AbbEgm)
+                .map_err(|e| D::Error::custom(format!("`arm` (abb-egm): {e}"))),
+            Some(other) => Err(D::Error::custom(format!(
+                "`arm.kind` = {other:?} is not an arm temper drives: \"abb-egm\" (S1's ABB IRB 140 \
+                 over EGM), or no `kind` for S0's Cyton on its Dynamixel bus"
+            ))),
+        }
+    }
 }
 
 /// A real rig's gripper on its own Dynamixel bus.
@@ -120,11 +212,16 @@ fn written(rig: &toml::Table, path: &[&str]) -> bool {
 /// table while it is read (see [`RigSpec`]'s `Deserialize`), where a field left out can still
 /// be told from one written with its default value.
 pub(crate) fn check_buses_written(id: &str, rig: &toml::Table) -> Result<(), Invalid> {
-    let cyton = rig.contains_key("arm");
-    for section in ["gripper", "arm"]
-        .into_iter()
-        .filter(|s| rig.contains_key(*s))
-    {
+    let cyton = rig
+        .get("arm")
+        .and_then(toml::Value::as_table)
+        .is_some_and(|a| !a.contains_key("kind"));
+    let sections: &[&str] = if cyton {
+        &["gripper", "arm"]
+    } else {
+        &["gripper"]
+    };
+    for section in sections.iter().copied().filter(|s| rig.contains_key(*s)) {
         if !written(rig, &[section, "bus", "port"]) {
             return Err(Invalid::rig(
                 id,
@@ -156,9 +253,25 @@ pub enum RealProblem {
 }
 
 impl RealRig {
+    /// Its Cyton arm, if it is S0's Cyton rig.
+    pub fn cyton(&self) -> Option<&ArmDynamixel> {
+        match &self.arm {
+            Some(RealArm::Cyton(c)) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// Its IRB 140 over EGM, if it is S1's rig with its arm.
+    pub fn abb_egm(&self) -> Option<&AbbEgmArm> {
+        match &self.arm {
+            Some(RealArm::AbbEgm(a)) => Some(a),
+            _ => None,
+        }
+    }
+
     /// The object this rig holds for leases: S1's coin, or its S0 `object`.
     pub fn own_object(&self) -> Option<String> {
-        match (&self.arm, self.object) {
+        match (self.cyton(), self.object) {
             (None, _) => Some("coin".into()),
             (Some(_), object) => object.map(|o| o.name().to_string()),
         }
@@ -195,8 +308,13 @@ pub fn validate_real(
         port_is_a_path(id, &format!("{field}.port"), &b.port)
     };
     bus("gripper.bus", &rig.gripper.bus)?;
-    let problem = match &rig.arm {
-        None => validate_coin_rig(rig)?,
+    let problem = match rig.cyton() {
+        None => {
+            if let Some(egm) = rig.abb_egm() {
+                validate_egm_arm(id, egm)?;
+            }
+            validate_coin_rig(rig)?
+        }
         Some(arm) => {
             if let Some(p) = arm.problem() {
                 return Err(Invalid::rig(id, format!("`arm`: {p}")));
@@ -222,7 +340,7 @@ pub fn validate_real(
     };
     if let Some(other) = kinds.iter().find(|k| **k != serves) {
         let what = match serves {
-            ExperimentKind::Coin => "S1's gripper rig (it has no [rigs.arm])",
+            ExperimentKind::Coin => "S1's rig (it has no Cyton [rigs.arm])",
             ExperimentKind::Graspability => "S0's Cyton rig (it has a [rigs.arm])",
         };
         return Err(Invalid::rig_as_a_whole(
@@ -237,20 +355,30 @@ pub fn validate_real(
     Ok(problem)
 }
 
-/// Why `temper run` cannot drive a rig of `rigs`, if one cannot be driven: S1's arm (the ABB
-/// IRB 140, science §5.5) has no backend in temper, so a real S1 rig is refused before anything
-/// starts, not left to fail its self-test (`temper rig check` still checks its gripper).
+/// Why `temper run` cannot drive a rig of `rigs`, if one cannot be driven: a real S1 rig
+/// without its arm (the ABB IRB 140, science §5.5) would have learners finding no arm driver,
+/// so it is refused before anything starts (`temper rig check` still checks its gripper).
 pub fn undrivable(rigs: &[RigSpec]) -> Option<String> {
     let rig = rigs.iter().find_map(|r| match r {
         RigSpec::Real(real) if real.arm.is_none() => Some(real),
         _ => None,
     })?;
     Some(format!(
-        "rig {:?} is a real S1 rig, and temper has no backend for S1's arm (the ABB IRB 140): \
-         its learners would find no arm driver. `temper rig check <file> --rig {}` checks its \
-         gripper's bus; run the coin experiment on sim rigs",
+        "rig {:?} is a real S1 rig without its arm: give it `[rigs.arm] kind = \"abb-egm\"` \
+         (the IRB 140 over EGM, README \"Running on your robot\"). `temper rig check <file> \
+         --rig {}` checks its gripper's bus",
         rig.id, rig.id
     ))
+}
+
+fn validate_egm_arm(id: &str, arm: &AbbEgmArm) -> Result<(), Invalid> {
+    if let Some(p) = arm.egm().problem() {
+        return Err(Invalid::rig(id, format!("`arm`: {p}")));
+    }
+    if let Some(p) = arm.tool.problem() {
+        return Err(Invalid::rig(id, format!("`arm.tool`: {p}")));
+    }
+    Ok(())
 }
 
 fn kind_name(k: ExperimentKind) -> &'static str {
@@ -265,7 +393,7 @@ fn validate_coin_rig(rig: &RealRig) -> Result<RealProblem, Invalid> {
     let bad = |problem: &str| Err(Invalid::rig(id, problem));
     if rig.object.is_some() {
         return bad(
-            "`object` names an S0 object; S1's gripper rig (no [rigs.arm]) presents the coin",
+            "`object` names an S0 object; S1's rig (no Cyton [rigs.arm]) presents the coin",
         );
     }
     let driver = crate::deployment::real_rig::gripper_config(&rig.gripper, false);

@@ -246,10 +246,14 @@ impl Supervisor<'_> {
     /// Journals that `run`'s current attempt was aborted for `why`.
     pub(super) fn journal_aborted(&mut self, run: usize, why: &str) -> std::io::Result<()> {
         let r = &self.runs[run];
+        let reason = match &r.failure {
+            Some(f) => format!("{why}: {f}"),
+            None => why.to_string(),
+        };
         self.journal.append(&Event::RunAborted {
             run_id: r.spec.run_id().to_string(),
             rig: r.rig.clone().unwrap_or_default(),
-            reason: why.to_string(),
+            reason,
             attempt: r.aborted,
         })
     }

@@ -114,6 +114,7 @@ impl Supervisor<'_> {
         r.finished_report = false;
         r.yielded = false;
         r.revoked = None;
+        r.failure = None;
         Ok(())
     }
 

@@ -217,6 +217,12 @@ impl Supervisor<'_> {
                     self.leaving(run)?;
                 }
             }
+            Inbound::Report(Report::Aborted { run_id, reason }) => {
+                tracing::warn!("run {run_id}: {reason}");
+                if let Some(run) = self.run_index(&run_id) {
+                    self.runs[run].failure = Some(reason);
+                }
+            }
             Inbound::Report(Report::Yielded { run_id, records }) => {
                 if let Some(run) = self.run_index(&run_id) {
                     tracing::debug!("run {run_id} yields its rig after {records} records");

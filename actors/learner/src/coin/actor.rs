@@ -9,7 +9,8 @@ use temper_runtime::{Actor, ActorArgs};
 use super::config::CoinLearnerConfig;
 use super::process_rig::ProcessRig;
 use crate::reporting::{
-    Reports, checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+    Reports, checkpoint_and_report, interrupted_or, report, report_aborted, restore,
+    wait_for_release, yield_lease,
 };
 use crate::rig_error::RigError;
 
@@ -89,14 +90,15 @@ pub(crate) fn run(args: &ActorArgs, config: CoinLearnerConfig) -> anyhow::Result
             Ok(r) => r,
             Err(RigError::Interrupted) => bail!("interrupted"),
             Err(cause) => {
-                return Err(EpisodeFailed {
+                let failed = EpisodeFailed {
                     run_id: config.run_id.clone(),
                     phase,
                     episode: index,
                     seed,
                     cause,
-                }
-                .into());
+                };
+                report_aborted(&reports, &config.run_id, &failed);
+                return Err(failed.into());
             }
         };
         tracing::debug!(

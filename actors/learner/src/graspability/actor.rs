@@ -6,7 +6,8 @@ use temper_protocol::control::{ActorKind, Report};
 use temper_runtime::{Actor, ActorArgs};
 
 use crate::reporting::{
-    Reports, checkpoint_and_report, interrupted_or, report, restore, wait_for_release, yield_lease,
+    Reports, checkpoint_and_report, interrupted_or, report, report_aborted, restore,
+    wait_for_release, yield_lease,
 };
 use temper_graspability::{GraspabilityLearner, TrialError, TrialRig, Verdict};
 
@@ -146,14 +147,15 @@ fn run_trials(
             Ok(o) => o,
             Err(TrialError::Interrupted) => bail!("interrupted"),
             Err(TrialError::Aborted(cause)) => {
-                return Err(TrialAborted {
+                let aborted = TrialAborted {
                     run_id: config.run_id.clone(),
                     trial: req.trial,
                     seed: req.seed,
                     pair: req.pair,
                     cause,
-                }
-                .into());
+                };
+                report_aborted(reports, &config.run_id, &aborted);
+                return Err(aborted.into());
             }
         };
         let record = learner.record(outcome)?;

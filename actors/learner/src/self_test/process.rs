@@ -70,19 +70,9 @@ pub fn coin_checks<R: CoinRig<Error = RigError>>(rig: &mut R) -> Result<String, 
     Ok(coin_passed(&coin))
 }
 
-/// The longest `detail` a [`Report::SelfTest`] carries (the report topic's messages are small).
-const MAX_DETAIL: usize = 600;
-
-/// `text` cut to at most [`MAX_DETAIL`] bytes, at a character boundary.
-fn report_detail(mut text: String) -> String {
-    if text.len() > MAX_DETAIL {
-        let mut cut = MAX_DETAIL;
-        while !text.is_char_boundary(cut) {
-            cut -= 1;
-        }
-        text.truncate(cut);
-    }
-    text
+/// `text` cut to what a [`Report::SelfTest`] carries.
+fn report_detail(text: String) -> String {
+    crate::reporting::cut_to_report(text)
 }
 
 /// Runs the self-test process on rig `args.rig`: connects to its actors, runs the checks of
@@ -234,7 +224,10 @@ mod tests {
         assert_eq!(report_detail("short".into()), "short");
         let long = "é".repeat(400);
         let cut = report_detail(long);
-        assert!(cut.len() <= MAX_DETAIL && cut.len() >= MAX_DETAIL - 1);
+        assert!(
+            cut.len() <= crate::reporting::MAX_REPORT_TEXT
+                && cut.len() >= crate::reporting::MAX_REPORT_TEXT - 1
+        );
         assert!(cut.chars().all(|c| c == 'é'));
     }
 }

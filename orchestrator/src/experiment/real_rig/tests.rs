@@ -56,6 +56,14 @@ width = 320
 height = 240
 "#;
 
+/// S1's whole rig: the gripper rig above with its ABB IRB 140 over EGM.
+fn s1_with_arm() -> String {
+    format!(
+        "{S1_REAL}[rigs.arm]\nkind = \"abb-egm\"\nbind = \"0.0.0.0:6510\"\n\
+         controller = \"192.168.125.1\"\n[rigs.arm.stream]\ntolerance_deg = 0.02\n"
+    )
+}
+
 fn err(text: &str) -> String {
     Experiment::parse(text, "lab.toml").unwrap_err().to_string()
 }
@@ -77,7 +85,11 @@ fn a_real_s1_and_a_real_s0_rig_load_and_read_back_from_their_run_copy() {
         "the default"
     );
     let why = crate::experiment::real_rig::undrivable(&s1.rigs).unwrap();
-    assert!(why.contains("rig \"hand0\" is a real S1 rig") && why.contains("ABB IRB 140"));
+    assert!(
+        why.contains("rig \"hand0\" is a real S1 rig without its arm")
+            && why.contains("kind = \"abb-egm\""),
+        "{why}"
+    );
     let s0 = Experiment::parse(S0_REAL, "t").unwrap();
     assert_eq!(crate::experiment::real_rig::undrivable(&s0.rigs), None);
     assert_eq!(s0.rigs[0].own_object().as_deref(), Some("pin"));
@@ -452,4 +464,68 @@ fn a_real_rig_is_placed_on_its_host_only_in_a_lab_and_its_presenter_comes_first(
         ),
         ("cyton0", Present::Fixed, Some("pin"), out)
     );
+}
+
+#[test]
+fn a_real_s1_rig_with_its_irb_140_over_egm_loads_reads_back_and_drives_its_arm() {
+    let text = s1_with_arm();
+    let e = Experiment::parse(&text, "lab.toml").unwrap();
+    let copy = toml::to_string(&e).unwrap();
+    assert!(copy.contains("kind = \"abb-egm\""), "{copy}");
+    assert_eq!(Experiment::parse(&copy, "copy").unwrap(), e, "{copy}");
+    assert_eq!(crate::experiment::real_rig::undrivable(&e.rigs), None);
+    let RigSpec::Real(real) = &e.rigs[0] else {
+        panic!("a real rig")
+    };
+    assert_eq!(real.own_object().as_deref(), Some("coin"));
+    let actors = rig_setup::rig_actor_configs(&e.rigs[0], &e.timeouts).unwrap();
+    let kinds: Vec<ActorKind> = actors.iter().map(|(k, _)| *k).collect();
+    assert_eq!(
+        kinds,
+        [
+            ActorKind::GripperDriver,
+            ActorKind::ArmDriver,
+            ActorKind::Camera
+        ]
+    );
+    let arm: temper_arm_driver::Config = serde_json::from_str(&actors[1].1).unwrap();
+    let s = arm.validate().unwrap();
+    assert_eq!(s.backend, temper_arm_driver::Backend::AbbEgm);
+    assert_eq!(
+        (
+            s.egm.bind.as_str(),
+            s.egm.controller.as_str(),
+            s.egm.stream.tolerance_deg
+        ),
+        ("0.0.0.0:6510", "192.168.125.1", 0.02)
+    );
+}
+
+#[test]
+fn a_bad_egm_arm_section_is_named() {
+    let text = s1_with_arm();
+    let m = err(&text.replace("kind = \"abb-egm\"", "kind = \"ur5\""));
+    assert!(
+        m.contains("`arm.kind` = \"ur5\" is not an arm temper drives"),
+        "{m}"
+    );
+    let m = err(&text.replace("192.168.125.1", "the-robot"));
+    assert!(m.contains("`egm.controller` = \"the-robot\""), "{m}");
+    let m = err(&text.replace("bind = \"0.0.0.0:6510\"\n", ""));
+    assert!(m.contains("abb-egm") && m.contains("`bind`"), "{m}");
+    let m = err(&text.replace("tolerance_deg = 0.02", "tolerance_deg = 0.02\nspeed = 1"));
+    assert!(m.contains("unknown field `speed`"), "{m}");
+    let m = err(&text.replace(
+        "tolerance_deg = 0.02",
+        "max_speed_deg_s = [500.0, 50.0, 50.0, 50.0, 50.0, 50.0]",
+    ));
+    assert!(
+        m.contains("axis 1 = 500 must be positive and at most ABB's 200"),
+        "{m}"
+    );
+    // An EGM arm serves S1 only.
+    let m = err(&text
+        .replace("kind = \"coin\"", "kind = [\"coin\", \"graspability\"]")
+        .replace("[coin]", "[graspability]\nobjects = [\"pin\"]\n[coin]"));
+    assert!(m.contains("cannot run `graspability`"), "{m}");
 }
