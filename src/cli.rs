@@ -225,11 +225,11 @@ pub(crate) enum RigAction {
         /// move_timeout_s. With --rig: an experiment file, whose real rig's sections give the
         /// buses, servos and limits.
         file: PathBuf,
-        /// Check this real rig of the experiment FILE (every bus it has: S1's gripper; S0's
-        /// arm, then its gripper).
+        /// Check this real rig of the experiment FILE (every bus it has: S1's gripper, then
+        /// its IRB 140 over EGM; S0's arm, then its gripper).
         #[arg(long)]
         rig: Option<String>,
-        /// With --rig: check only this bus, `gripper` or `arm`.
+        /// With --rig: check only this bus, `gripper` or `arm` (S1's arm: its EGM link).
         #[arg(long, requires = "rig")]
         bus: Option<String>,
         /// Use this port instead of the file's (e.g. an emulated bus's /dev/pts/N); with

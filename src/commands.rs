@@ -341,9 +341,19 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 bus.as_deref(),
                 port,
             )?;
+            let arm = temper_orchestrator::tools::rig_check::arm_check_from(
+                &file,
+                rig.as_deref(),
+                bus.as_deref(),
+            )?;
             let mut passed = true;
             for cfg in &checks {
                 let report = temper_orchestrator::tools::rig_check::check(cfg);
+                print!("{}", report.render());
+                passed &= report.passed();
+            }
+            if let (Some(arm), Some(id)) = (&arm, rig.as_deref()) {
+                let report = temper_orchestrator::tools::rig_check::check_egm(id, arm);
                 print!("{}", report.render());
                 passed &= report.passed();
             }

@@ -148,3 +148,90 @@ fn the_check_of_an_experiments_real_rig_passes_on_a_healthy_bus_and_names_a_stuc
     assert_eq!(status.code(), Some(1), "{text}");
     assert!(text.contains("no rig \"hand9\"; its rigs: hand0"), "{text}");
 }
+
+/// An experiment whose real rig `hand0` is S1's whole rig: the gripper on a lab's adapter and
+/// the IRB 140 over EGM, listening on `bind` for the controller at 127.0.0.1.
+fn egm_experiment_file(dir: &Path, bind: std::net::SocketAddr) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(experiment_file(dir)).unwrap()
+        + &format!("[rigs.arm]\nkind = \"abb-egm\"\nbind = \"{bind}\"\ncontroller = \"127.0.0.1\"\n");
+    let path = dir.join("lab-egm.toml");
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+fn check_arm(file: &Path) -> (std::process::ExitStatus, String) {
+    let mut cmd = temper();
+    cmd.args(["rig", "check"])
+        .arg(file)
+        .args(["--rig", "hand0", "--bus", "arm"]);
+    let (status, stdout, stderr) = run(cmd, Duration::from_secs(60));
+    (status, format!("{stdout}{stderr}"))
+}
+
+/// An emulated IRB 140 controller streaming to `sensor`, paced at its 4 ms cycle.
+fn controller(
+    sensor: std::net::SocketAddr,
+    faults: Vec<temper_egm::InjectedFault>,
+) -> temper_egm::EmulatedController {
+    temper_egm::EmulatedController::spawn(
+        temper_egm::ControllerConfig {
+            faults,
+            ..Default::default()
+        },
+        temper_egm::EmulatorLink {
+            bind: "127.0.0.1:0".parse().unwrap(),
+            sensor,
+            lockstep: false,
+        },
+        |_| {},
+    )
+    .unwrap()
+}
+
+fn free_udp_port() -> std::net::SocketAddr {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+}
+
+#[test]
+fn the_arm_check_passes_on_the_emulated_controller_and_names_one_that_never_answers() {
+    let dir = scratch("rig-check-egm");
+    let sensor = free_udp_port();
+    let ctl = controller(sensor, Vec::new());
+    let (status, out) = check_arm(&egm_experiment_file(&dir, sensor));
+    assert!(status.success(), "{out}");
+    for line in [
+        "ok    feedback from the controller: axes [0.00, 0.00, 0.00, 0.00, 90.00, 0.00]°",
+        "ok    the controller follows: motors on, RAPID and EGM running",
+        "ok    a goal outside the joint ranges is refused: refused before any setpoint: axis 1 at 190.00°",
+        "ok    axis 6 moves 2°: within",
+        "ok    and back: within",
+        "PASS: 5 checks ok",
+    ] {
+        assert!(out.contains(line), "{line}\n{out}");
+    }
+    // The controller saw the move and the way back, and nothing of the refused goal.
+    assert_eq!(ctl.counts().motions, 2);
+    assert_eq!(ctl.counts().clamped, 0);
+    drop(ctl);
+
+    let sensor = free_udp_port();
+    let silent = controller(
+        sensor,
+        vec![temper_egm::InjectedFault {
+            kind: temper_egm::FaultKind::Silent,
+            motion: 0,
+            after_cycles: 0,
+            cycles: 1,
+        }],
+    );
+    let (status, out) = check_arm(&egm_experiment_file(&dir, sensor));
+    assert!(!status.success(), "{out}");
+    assert!(
+        out.contains("FAIL  feedback from the controller: no feedback from the controller"),
+        "{out}"
+    );
+    assert_eq!(silent.counts().setpoints, 0);
+}

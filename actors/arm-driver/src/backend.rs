@@ -63,6 +63,9 @@ pub enum BackendFault {
     /// The actor is shutting down.
     #[error("the arm driver is shutting down")]
     Shutdown,
+    /// A joint goal outside the arm's ranges, refused before anything moved.
+    #[error("refused before any setpoint: {0}")]
+    JointRange(temper_kinematics::irb140::LimitError),
     /// The ABB controller faulted, or stopped answering, during an EGM motion (its name).
     #[error(transparent)]
     Egm(#[from] temper_egm::MotionFault),

@@ -150,7 +150,8 @@ pub fn experiment_bus_checks(
     };
     let names: Vec<&str> = all.iter().map(|(n, _)| *n).collect();
     let picked: Vec<_> = all.into_iter().filter(|(n, _)| *n == name).collect();
-    if picked.is_empty() {
+    // S1's arm is no bus: `--bus arm` checks it over EGM (`rig_check::arm_check_from`).
+    if picked.is_empty() && !(name == "arm" && rig.abb_egm().is_some()) {
         anyhow::bail!(
             "rig {id:?} has no bus {name:?}; its buses: {}",
             names.join(", ")

@@ -41,6 +41,11 @@ impl<B: ArmBackend> Driver<B> {
         &self.backend
     }
 
+    /// The backend, to drive it directly.
+    pub fn backend_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+
     /// Serves one goal. A goal outside the envelope or with an unknown motion is refused
     /// (nothing moves); a backend failure is a fault. The status echoes the goal's header.
     pub fn handle(&mut self, goal: &ArmGoal) -> ArmStatus {

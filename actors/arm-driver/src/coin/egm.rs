@@ -115,6 +115,7 @@ struct Link {
     last: Option<Feedback>,
     sent: u64,
     malformed: u64,
+    motions: u64,
 }
 
 struct Shared {
@@ -162,6 +163,7 @@ impl<'a> EgmArm<'a> {
                 last: None,
                 sent: 0,
                 malformed: 0,
+                motions: 0,
             }),
             changed: Condvar::new(),
             stop: AtomicBool::new(false),
@@ -215,10 +217,19 @@ impl<'a> EgmArm<'a> {
         self.shared.lock().malformed
     }
 
-    /// Moves the axes to `goal_deg`; returns where they are when done.
+    /// Motions streamed so far.
+    pub fn motions(&self) -> u64 {
+        self.shared.lock().motions
+    }
+
+    /// Moves the axes to `goal_deg`; returns where they are when done. A goal outside the
+    /// joint ranges is refused before any setpoint of it leaves.
     pub fn move_joints(&mut self, goal_deg: JointsDeg) -> Result<JointsDeg, BackendFault> {
+        temper_kinematics::irb140::check_limits(&goal_deg.map(f64::to_radians))
+            .map_err(BackendFault::JointRange)?;
         let start = Instant::now();
         let mut l = self.shared.lock();
+        l.motions += 1;
         l.outcome = None;
         l.mode = Mode::Moving(Box::new(Follower::new(goal_deg, &self.cfg)), start);
         loop {

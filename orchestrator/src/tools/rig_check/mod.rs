@@ -1,4 +1,5 @@
-//! `temper rig check`: the self-test a lab runs on a real Dynamixel bus before an experiment.
+//! `temper rig check`: the self-test a lab runs on a real Dynamixel bus before an experiment
+//! (and, for S1's IRB 140 over EGM, on its arm: [`check_egm`]).
 //! It pings every configured servo, reads its present position and load, switches
 //! the torque on, moves each servo a few degrees within its limits and back (arrived within a
 //! tolerance, in time), and switches the torque off: at the end, and at once after the first
@@ -15,11 +16,13 @@ use std::time::{Duration, Instant};
 use temper_servo_bus::{BusClient, BusFault, Protocol};
 
 mod config;
+mod egm;
 mod report;
 mod source;
 pub use config::{BusCheckConfig, CheckConfigError, CheckedServo, MAX_MOVE_TIMEOUT_S};
+pub use egm::check_egm;
 pub use report::{CheckReport, CheckStep};
-pub use source::{BusFileError, checks_from, parse_bus_file};
+pub use source::{BusFileError, arm_check_from, checks_from, parse_bus_file};
 
 /// Runs the check on the bus of `cfg`; the report says PASS or FAIL, never panics.
 pub fn check(cfg: &BusCheckConfig) -> CheckReport {

@@ -71,6 +71,26 @@ pub fn checks_from(
     Ok(checks)
 }
 
+/// The IRB 140 of rig `rig` of the experiment `file` to check over EGM, if it has one and
+/// `bus` is none or `arm`.
+pub fn arm_check_from(
+    file: &Path,
+    rig: Option<&str>,
+    bus: Option<&str>,
+) -> anyhow::Result<Option<crate::experiment::real_rig::AbbEgmArm>> {
+    let Some(id) = rig else {
+        return Ok(None);
+    };
+    if bus.is_some_and(|b| b != "arm") {
+        return Ok(None);
+    }
+    let exp = Experiment::load(file)?;
+    Ok(exp.rigs.iter().find_map(|r| match r {
+        crate::experiment::RigSpec::Real(real) if real.id == id => real.abb_egm().cloned(),
+        _ => None,
+    }))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
