@@ -206,3 +206,75 @@ fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
     cyton.assert_left_safe();
     cyton.robot.stop();
 }
+
+fn free_udp_port() -> std::net::SocketAddr {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+}
+
+/// S1's whole real rig, played by a simulator of its own domain (the "robot"): its fingers on
+/// an emulated Dynamixel bus (a pty), its arm as an emulated IRB 140 controller streaming EGM
+/// to the arm driver's port, its smart camera answering triggers on UDP. The experiment's
+/// real rig names those devices as a lab names its own; `temper run` drives it end to end.
+#[test]
+fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_camera() {
+    let dir = scratch("real-rig-s1");
+    let link = dir.join("fingers.pty");
+    let (egm_port, camera_port) = (free_udp_port(), free_udp_port());
+    let smart_camera = free_udp_port();
+    let robot_config = serde_json::json!({
+        "servo_bus": { "pty_link": link },
+        "egm": { "sensor": egm_port.to_string() },
+        "smart_camera": { "bind": smart_camera.to_string() },
+    });
+    let robot = HandRig::start("reals1", &[("simulator", &robot_config.to_string())]);
+    let start = std::time::Instant::now();
+    let pty = loop {
+        if let Ok(text) = std::fs::read_to_string(&link)
+            && text.ends_with('\n')
+        {
+            break text.trim().to_string();
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "no pty link");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let exp = dir.join("lab.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"lab-s1\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
+             episodes = 6\ngreedy_episodes = 2\n\n[[rigs]]\nid = \"hand0\"\nkind = \"real\"\n\
+             present = \"fixed\"\n\
+             [rigs.gripper.bus]\nport = \"{pty}\"\nbaud = 57600\nprotocol = 1\n\
+             reply_timeout_ms = 50\nretries = 1\naddresses = {{ clock = 248 }}\n\
+             [rigs.camera.udp]\nbind = \"{camera_port}\"\ntrigger = \"{smart_camera}\"\n\
+             [rigs.arm]\nkind = \"abb-egm\"\nbind = \"{egm_port}\"\ncontroller = \"127.0.0.1\"\n"
+        ),
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let mut cmd = temper();
+    cmd.arg("run").arg(&exp).arg("--out").arg(&out_dir);
+    let (status, out, err) = run(cmd, Duration::from_secs(300));
+    assert!(status.success(), "{out}\n{err}");
+    let events = journal(&out_dir);
+    assert!(
+        events
+            .iter()
+            .any(|e| e["event"] == "self-test" && e["passed"] == true),
+        "{events:?}"
+    );
+    let episodes: Vec<_> = events.iter().filter(|e| e["event"] == "episode").collect();
+    assert_eq!(episodes.len(), 8, "{events:?}");
+    assert!(episodes.iter().all(|e| e["rig"] == "hand0"));
+    // The first episode found the coin where the robot's world put it, and took actions.
+    assert!(
+        episodes[0]["actions"].as_u64().unwrap_or(0) > 0,
+        "{:?}",
+        episodes[0]
+    );
+    assert!(std::fs::read_to_string(out_dir.join("coin_summary.csv")).is_ok());
+    robot.stop();
+}

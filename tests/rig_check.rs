@@ -153,7 +153,9 @@ fn the_check_of_an_experiments_real_rig_passes_on_a_healthy_bus_and_names_a_stuc
 /// the IRB 140 over EGM, listening on `bind` for the controller at 127.0.0.1.
 fn egm_experiment_file(dir: &Path, bind: std::net::SocketAddr) -> std::path::PathBuf {
     let text = std::fs::read_to_string(experiment_file(dir)).unwrap()
-        + &format!("[rigs.arm]\nkind = \"abb-egm\"\nbind = \"{bind}\"\ncontroller = \"127.0.0.1\"\n");
+        + &format!(
+            "[rigs.arm]\nkind = \"abb-egm\"\nbind = \"{bind}\"\ncontroller = \"127.0.0.1\"\n"
+        );
     let path = dir.join("lab-egm.toml");
     std::fs::write(&path, text).unwrap();
     path

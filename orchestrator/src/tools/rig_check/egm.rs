@@ -76,9 +76,11 @@ pub fn check_egm(rig: &str, arm: &AbbEgmArm) -> CheckReport {
     outside[0] = 190.0;
     let before = a.motions();
     match a.move_joints(outside) {
-        Err(e) if a.motions() == before => {
-            report.pass("a goal outside the joint ranges is refused", None, e.to_string())
-        }
+        Err(e) if a.motions() == before => report.pass(
+            "a goal outside the joint ranges is refused",
+            None,
+            e.to_string(),
+        ),
         other => {
             report.fail(
                 "a goal outside the joint ranges is refused",

@@ -226,8 +226,14 @@ fn a_goal_outside_the_limits_is_refused_before_any_motion_setpoint() {
     );
     // The backend checks the ranges too, before anything of the goal leaves.
     let a = d.backend_mut();
-    let e = a.move_joints([190.0, 0.0, 0.0, 0.0, 90.0, 0.0]).unwrap_err();
-    assert!(e.to_string().starts_with("refused before any setpoint: axis 1"), "{e}");
+    let e = a
+        .move_joints([190.0, 0.0, 0.0, 0.0, 90.0, 0.0])
+        .unwrap_err();
+    assert!(
+        e.to_string()
+            .starts_with("refused before any setpoint: axis 1"),
+        "{e}"
+    );
     assert_eq!(a.motions(), 0);
     std::thread::sleep(Duration::from_millis(30));
     assert_eq!(r.controller.counts().motions, 0);
