@@ -184,6 +184,7 @@ fn controller(
             bind: "127.0.0.1:0".parse().unwrap(),
             sensor,
             lockstep: false,
+            timing: false,
         },
         |_| {},
     )

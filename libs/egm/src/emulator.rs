@@ -26,13 +26,29 @@ pub struct EmulatorLink {
     pub sensor: SocketAddr,
     /// End a cycle at the sensor's answer while a motion is under way.
     pub lockstep: bool,
+    /// Keep the timing of each setpoint received ([`EmulatedController::take_timings`]).
+    pub timing: bool,
 }
+
+/// When one setpoint arrived, ns since the controller started, and how long after the
+/// feedback it answers (the controller's round trip), if it answers the cycle's feedback.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SetpointTiming {
+    /// Arrival, ns since the start.
+    pub at_ns: u64,
+    /// Feedback sent to this setpoint received, ns.
+    pub answer_ns: Option<u64>,
+}
+
+/// The most timings kept (about 13 minutes at 250 Hz).
+const MAX_TIMINGS: usize = 200_000;
 
 /// A running emulated controller; stopped (its thread joined) on drop.
 pub struct EmulatedController {
     addr: SocketAddr,
     stop: Arc<AtomicBool>,
     counts: Arc<Mutex<Counts>>,
+    timings: Arc<Mutex<Vec<SetpointTiming>>>,
     thread: Option<JoinHandle<io::Result<()>>>,
 }
 
@@ -52,27 +68,30 @@ impl EmulatedController {
         let addr = socket.local_addr()?;
         let stop = Arc::new(AtomicBool::new(false));
         let counts = Arc::new(Mutex::new(Counts::default()));
+        let timings = Arc::new(Mutex::new(Vec::new()));
+        let shared = Shared {
+            stop: Arc::clone(&stop),
+            counts: Arc::clone(&counts),
+            timings: Arc::clone(&timings),
+        };
+        let period = Duration::from_secs_f64(cfg.cycle_s.get());
         let thread = std::thread::Builder::new()
             .name("egm-controller".into())
-            .spawn({
-                let (stop, counts) = (Arc::clone(&stop), Arc::clone(&counts));
-                let period = Duration::from_secs_f64(cfg.cycle_s.get());
-                move || {
-                    serve(
-                        socket,
-                        Controller::new(cfg),
-                        period,
-                        link,
-                        &stop,
-                        &counts,
-                        on_arrival,
-                    )
-                }
+            .spawn(move || {
+                serve(
+                    socket,
+                    Controller::new(cfg),
+                    period,
+                    link,
+                    &shared,
+                    on_arrival,
+                )
             })?;
         Ok(Self {
             addr,
             stop,
             counts,
+            timings,
             thread: Some(thread),
         })
     }
@@ -85,6 +104,11 @@ impl EmulatedController {
     /// What it has counted so far.
     pub fn counts(&self) -> Counts {
         *self.counts.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
+    /// The timings kept so far (with `timing`), taken out.
+    pub fn take_timings(&self) -> Vec<SetpointTiming> {
+        std::mem::take(&mut *self.timings.lock().unwrap_or_else(|p| p.into_inner()))
     }
 
     /// False once its thread has ended (a socket error).
@@ -106,21 +130,61 @@ impl Drop for EmulatedController {
     }
 }
 
+/// Waits up to `limit` for `socket` to have a datagram. `ppoll(2)` times out on a
+/// high-resolution timer; a socket's own read timeout counts in scheduler ticks (10 ms on many
+/// kernels), which would stretch the controller's 4 ms cycle.
+fn readable_within(socket: &UdpSocket, limit: Duration) -> io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    let mut fd = libc::pollfd {
+        fd: socket.as_raw_fd(),
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ts = libc::timespec {
+        tv_sec: limit.as_secs() as libc::time_t,
+        tv_nsec: libc::c_long::from(limit.subsec_nanos() as i32),
+    };
+    // SAFETY: one valid pollfd, a valid timespec, no signal mask.
+    let n = unsafe { libc::ppoll(&mut fd, 1, &ts, std::ptr::null()) };
+    match n {
+        -1 => {
+            let e = io::Error::last_os_error();
+            if e.kind() == io::ErrorKind::Interrupted {
+                Ok(false)
+            } else {
+                Err(e)
+            }
+        }
+        0 => Ok(false),
+        _ => Ok(true),
+    }
+}
+
+/// What the controller's thread shares with its handle.
+struct Shared {
+    stop: Arc<AtomicBool>,
+    counts: Arc<Mutex<Counts>>,
+    timings: Arc<Mutex<Vec<SetpointTiming>>>,
+}
+
 fn serve(
     socket: UdpSocket,
     mut ctl: Controller,
     period: Duration,
     link: EmulatorLink,
-    stop: &AtomicBool,
-    counts: &Mutex<Counts>,
+    shared: &Shared,
     mut on_arrival: impl FnMut(&JointsDeg),
 ) -> io::Result<()> {
+    // Waits are `readable_within`'s; a read never blocks.
+    socket.set_nonblocking(true)?;
     let mut buf = [0u8; MAX_DATAGRAM];
-    let mut start = Instant::now();
+    let began = Instant::now();
+    let mut start = began;
     let mut refusals_logged = 0;
-    while !stop.load(Ordering::Relaxed) {
+    while !shared.stop.load(Ordering::Relaxed) {
         let sent = ctl.feedback();
         let awaited = sent.last().map(|f| f.time_ms);
+        let sent_at = Instant::now();
         for f in &sent {
             // Nobody listening yet (the driver not started, or restarting): the controller
             // streams on regardless, as a real one does.
@@ -133,11 +197,24 @@ fn serve(
             if left.is_zero() {
                 break;
             }
-            socket.set_read_timeout(Some(left))?;
+            if !readable_within(&socket, left)? {
+                continue;
+            }
             match socket.recv_from(&mut buf) {
                 Ok((n, from)) => match decode_setpoint(&buf[..n]) {
                     Ok(s) if from == link.sensor => {
                         ctl.receive(&s);
+                        if link.timing {
+                            let now = Instant::now();
+                            let mut t = shared.timings.lock().unwrap_or_else(|p| p.into_inner());
+                            if t.len() < MAX_TIMINGS {
+                                t.push(SetpointTiming {
+                                    at_ns: (now - began).as_nanos() as u64,
+                                    answer_ns: (awaited == Some(s.time_ms))
+                                        .then(|| (now - sent_at).as_nanos() as u64),
+                                });
+                            }
+                        }
                         if link.lockstep && awaited == Some(s.time_ms) && ctl.moving() {
                             answered = true;
                             break;
@@ -172,7 +249,7 @@ fn serve(
             on_arrival(&q);
         }
         start = if answered { Instant::now() } else { deadline };
-        *counts.lock().unwrap_or_else(|p| p.into_inner()) = ctl.counts();
+        *shared.counts.lock().unwrap_or_else(|p| p.into_inner()) = ctl.counts();
     }
     Ok(())
 }

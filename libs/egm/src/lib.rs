@@ -31,7 +31,7 @@ pub mod tool;
 pub mod wire;
 
 pub use controller::{Controller, ControllerConfig, Counts, FaultKind, InjectedFault};
-pub use emulator::{EmulatedController, EmulatorLink};
+pub use emulator::{EmulatedController, EmulatorLink, SetpointTiming};
 pub use fault::ControllerFault;
 pub use stream::{Follower, JointMove, MotionFault, Next, StreamConfig};
 pub use wire::{

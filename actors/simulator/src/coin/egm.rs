@@ -106,6 +106,7 @@ impl EgmEmulatorConfig {
                 bind,
                 sensor,
                 lockstep,
+                timing: false,
             },
             move |q| {
                 let at = tool_position(q, tcp).map(f64::from);

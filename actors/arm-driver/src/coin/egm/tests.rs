@@ -39,6 +39,7 @@ fn rig(faults: Vec<InjectedFault>, lockstep: bool) -> Rig {
             bind: "127.0.0.1:0".parse().unwrap(),
             sensor,
             lockstep,
+            timing: false,
         },
         {
             let arrivals = Arc::clone(&arrivals);
