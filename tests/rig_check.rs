@@ -204,6 +204,7 @@ fn the_arm_check_passes_on_the_emulated_controller_and_names_one_that_never_answ
     let sensor = free_udp_port();
     let ctl = controller(sensor, Vec::new());
     let (status, out) = check_arm(&egm_experiment_file(&dir, sensor));
+    eprintln!("{out}");
     assert!(status.success(), "{out}");
     for line in [
         "ok    feedback from the controller: axes [0.00, 0.00, 0.00, 0.00, 90.00, 0.00]°",
