@@ -278,3 +278,108 @@ fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_came
     assert!(std::fs::read_to_string(out_dir.join("coin_summary.csv")).is_ok());
     robot.stop();
 }
+
+/// Ctrl-C of `temper run` while a real S1 rig's arm moves: the arm driver's last setpoint
+/// holds the axes where a feedback had them (never a point of a motion), then its stream stops,
+/// and the controller's EGM times out and holds there. The test plays the controller itself.
+#[test]
+fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
+    let dir = scratch("real-rig-s1-stop");
+    let link = dir.join("fingers.pty");
+    let (egm_port, camera_port, smart_camera) = (free_udp_port(), free_udp_port(), free_udp_port());
+    let robot_config = serde_json::json!({
+        "servo_bus": { "pty_link": link },
+        "smart_camera": { "bind": smart_camera.to_string() },
+    });
+    let robot = HandRig::start("reals1stop", &[("simulator", &robot_config.to_string())]);
+    // The controller at its 4 ms cycle, as a real one runs: a motion takes its time.
+    let controller = temper_egm::EmulatedController::spawn(
+        temper_egm::ControllerConfig::default(),
+        temper_egm::EmulatorLink {
+            bind: "127.0.0.1:0".parse().unwrap(),
+            sensor: egm_port,
+            lockstep: false,
+            timing: false,
+        },
+        |_| {},
+    )
+    .unwrap();
+    let start = std::time::Instant::now();
+    let pty = loop {
+        if let Ok(text) = std::fs::read_to_string(&link)
+            && text.ends_with('\n')
+        {
+            break text.trim().to_string();
+        }
+        assert!(start.elapsed() < Duration::from_secs(30), "no pty link");
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let exp = dir.join("lab.toml");
+    std::fs::write(
+        &exp,
+        format!(
+            "name = \"lab-s1\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
+             episodes = 500\n\n[[rigs]]\nid = \"hand0\"\nkind = \"real\"\npresent = \"fixed\"\n\
+             [rigs.gripper.bus]\nport = \"{pty}\"\nbaud = 57600\nprotocol = 1\n\
+             reply_timeout_ms = 50\nretries = 1\naddresses = {{ clock = 248 }}\n\
+             [rigs.camera.udp]\nbind = \"{camera_port}\"\ntrigger = \"{smart_camera}\"\n\
+             [rigs.arm]\nkind = \"abb-egm\"\nbind = \"{egm_port}\"\ncontroller = \"127.0.0.1\"\n"
+        ),
+    )
+    .unwrap();
+    let mut cmd = temper();
+    cmd.arg("run")
+        .arg(&exp)
+        .arg("--out")
+        .arg(dir.join("out"))
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null());
+    let mut orch = Guard::spawn(cmd);
+    let domain = orchestrator_domain(orch.pid());
+    // A few motions in (the self-test's and the first episodes'), just as one starts.
+    let start = std::time::Instant::now();
+    let mut motions = controller.counts().motions;
+    loop {
+        let now = controller.counts().motions;
+        if now >= 4 && now > motions {
+            break;
+        }
+        motions = now;
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "the arm never moved"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    std::thread::sleep(Duration::from_millis(60));
+    orch.signal(libc::SIGINT);
+    orch.wait_for(Duration::from_secs(60));
+    assert!(
+        processes_with_arg(&domain).is_empty(),
+        "a process of the run is left"
+    );
+    let stopped = controller.counts();
+    assert!(
+        stopped.last_was_hold,
+        "the last setpoint {:?} is no feedback's position: a motion",
+        stopped.last_setpoint
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let later = controller.counts();
+    assert_eq!(later.setpoints, stopped.setpoints, "the stream has stopped");
+    // Past the controller's communication timeout (1 s), EGM has stopped and the axes hold
+    // at the last setpoint.
+    std::thread::sleep(Duration::from_millis(1200));
+    let held = controller.counts();
+    let last = stopped.last_setpoint.unwrap();
+    assert!(
+        held.joints
+            .iter()
+            .zip(last)
+            .all(|(q, s)| (q - s).abs() < 0.1),
+        "{:?} vs {last:?}",
+        held.joints
+    );
+    drop(controller);
+    robot.stop();
+}

@@ -151,6 +151,11 @@ pub struct Counts {
     pub malformed: u64,
     /// The last setpoint received, °.
     pub last_setpoint: Option<JointsDeg>,
+    /// Whether the last setpoint was a hold: exactly the axes' position in one of the last
+    /// feedbacks sent (not a point of a motion).
+    pub last_was_hold: bool,
+    /// Where the axes are, °.
+    pub joints: JointsDeg,
 }
 
 /// The emulated controller.
@@ -169,6 +174,8 @@ pub struct Controller {
     fault: Option<(FaultKind, u32)>,
     fired: Vec<bool>,
     late: Vec<Feedback>,
+    /// The axes of the last feedbacks sent, newest last.
+    recent: std::collections::VecDeque<JointsDeg>,
     since_setpoint: u32,
     cycle: u64,
     counts: Counts,
@@ -191,6 +198,7 @@ impl Controller {
             fault: None,
             fired,
             late: Vec::new(),
+            recent: std::collections::VecDeque::new(),
             since_setpoint: 0,
             cycle: 0,
             counts: Counts::default(),
@@ -211,7 +219,10 @@ impl Controller {
 
     /// What it has counted.
     pub fn counts(&self) -> Counts {
-        self.counts
+        Counts {
+            joints: self.q,
+            ..self.counts
+        }
     }
 
     /// True while a motion is under way (a setpoint the axes are not in position at).
@@ -246,6 +257,12 @@ impl Controller {
             _ => vec![f],
         };
         self.counts.feedbacks += out.len() as u64;
+        for f in &out {
+            if self.recent.len() == 8 {
+                self.recent.pop_front();
+            }
+            self.recent.push_back(f.joints_deg);
+        }
         out
     }
 
@@ -254,6 +271,7 @@ impl Controller {
     pub fn receive(&mut self, s: &Setpoint) {
         self.counts.setpoints += 1;
         self.counts.last_setpoint = Some(s.joints_deg);
+        self.counts.last_was_hold = self.recent.contains(&s.joints_deg);
         let follows = self.state.motors == Motors::On
             && self.state.rapid == Rapid::Running
             && self.state.egm != Egm::Error

@@ -284,6 +284,7 @@ fn stopping_mid_motion_sends_one_hold_and_ends_the_stream() {
     let last = c.last_setpoint.unwrap();
     // The last setpoint holds the axes partway, where the feedback had them: not a motion.
     assert!(last[0] > 0.0 && last[0] < 60.0, "{last:?}");
+    assert!(c.last_was_hold, "{last:?} is no feedback's position");
     std::thread::sleep(Duration::from_millis(50));
     assert_eq!(
         r.controller.counts().setpoints,
