@@ -207,11 +207,69 @@ fn an_s0_experiment_runs_on_a_real_rig_of_dynamixel_drivers_and_pcd_replay() {
     cyton.robot.stop();
 }
 
-fn free_udp_port() -> std::net::SocketAddr {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
+/// S1's real rig played by a simulator of its own domain (the "robot"): its fingers on an
+/// emulated Dynamixel bus (a pty) and its smart camera answering triggers on UDP, and, with
+/// `egm`, its arm as an emulated IRB 140 controller streaming EGM to the arm driver's port.
+struct S1Robot {
+    robot: HandRig,
+    pty: String,
+    egm_port: std::net::SocketAddr,
+    camera_port: std::net::SocketAddr,
+    smart_camera: std::net::SocketAddr,
+}
+
+impl S1Robot {
+    fn start(dir: &std::path::Path, tag: &str, egm: bool) -> Self {
+        let link = dir.join("fingers.pty");
+        let (egm_port, camera_port, smart_camera) =
+            (free_udp_port(), free_udp_port(), free_udp_port());
+        let mut config = serde_json::json!({
+            "servo_bus": { "pty_link": link },
+            "smart_camera": { "bind": smart_camera.to_string() },
+        });
+        if egm {
+            config["egm"] = serde_json::json!({ "sensor": egm_port.to_string() });
+        }
+        let robot = HandRig::start(tag, &[("simulator", &config.to_string())]);
+        let start = std::time::Instant::now();
+        let pty = loop {
+            if let Ok(text) = std::fs::read_to_string(&link)
+                && text.ends_with('\n')
+            {
+                break text.trim().to_string();
+            }
+            assert!(start.elapsed() < Duration::from_secs(30), "no pty link");
+            std::thread::sleep(Duration::from_millis(10));
+        };
+        Self {
+            robot,
+            pty,
+            egm_port,
+            camera_port,
+            smart_camera,
+        }
+    }
+
+    /// An S1 experiment of `episodes` (+ `greedy` greedy ones) on real rig `hand0`: these
+    /// devices, as a lab names its own.
+    fn experiment(&self, dir: &std::path::Path, episodes: u32, greedy: u32) -> std::path::PathBuf {
+        let exp = dir.join("lab.toml");
+        std::fs::write(
+            &exp,
+            format!(
+                "name = \"lab-s1\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
+                 episodes = {episodes}\ngreedy_episodes = {greedy}\n\n[[rigs]]\nid = \"hand0\"\n\
+                 kind = \"real\"\npresent = \"fixed\"\n\
+                 [rigs.gripper.bus]\nport = \"{}\"\nbaud = 57600\nprotocol = 1\n\
+                 reply_timeout_ms = 50\nretries = 1\naddresses = {{ clock = 248 }}\n\
+                 [rigs.camera.udp]\nbind = \"{}\"\ntrigger = \"{}\"\n\
+                 [rigs.arm]\nkind = \"abb-egm\"\nbind = \"{}\"\ncontroller = \"127.0.0.1\"\n",
+                self.pty, self.camera_port, self.smart_camera, self.egm_port
+            ),
+        )
+        .unwrap();
+        exp
+    }
 }
 
 /// S1's whole real rig, played by a simulator of its own domain (the "robot"): its fingers on
@@ -221,39 +279,8 @@ fn free_udp_port() -> std::net::SocketAddr {
 #[test]
 fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_camera() {
     let dir = scratch("real-rig-s1");
-    let link = dir.join("fingers.pty");
-    let (egm_port, camera_port) = (free_udp_port(), free_udp_port());
-    let smart_camera = free_udp_port();
-    let robot_config = serde_json::json!({
-        "servo_bus": { "pty_link": link },
-        "egm": { "sensor": egm_port.to_string() },
-        "smart_camera": { "bind": smart_camera.to_string() },
-    });
-    let robot = HandRig::start("reals1", &[("simulator", &robot_config.to_string())]);
-    let start = std::time::Instant::now();
-    let pty = loop {
-        if let Ok(text) = std::fs::read_to_string(&link)
-            && text.ends_with('\n')
-        {
-            break text.trim().to_string();
-        }
-        assert!(start.elapsed() < Duration::from_secs(30), "no pty link");
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let exp = dir.join("lab.toml");
-    std::fs::write(
-        &exp,
-        format!(
-            "name = \"lab-s1\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
-             episodes = 6\ngreedy_episodes = 2\n\n[[rigs]]\nid = \"hand0\"\nkind = \"real\"\n\
-             present = \"fixed\"\n\
-             [rigs.gripper.bus]\nport = \"{pty}\"\nbaud = 57600\nprotocol = 1\n\
-             reply_timeout_ms = 50\nretries = 1\naddresses = {{ clock = 248 }}\n\
-             [rigs.camera.udp]\nbind = \"{camera_port}\"\ntrigger = \"{smart_camera}\"\n\
-             [rigs.arm]\nkind = \"abb-egm\"\nbind = \"{egm_port}\"\ncontroller = \"127.0.0.1\"\n"
-        ),
-    )
-    .unwrap();
+    let robot = S1Robot::start(&dir, "reals1", true);
+    let exp = robot.experiment(&dir, 6, 2);
     let out_dir = dir.join("out");
     let mut cmd = temper();
     cmd.arg("run").arg(&exp).arg("--out").arg(&out_dir);
@@ -276,7 +303,7 @@ fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_came
         episodes[0]
     );
     assert!(std::fs::read_to_string(out_dir.join("coin_summary.csv")).is_ok());
-    robot.stop();
+    robot.robot.stop();
 }
 
 /// Ctrl-C of `temper run` while a real S1 rig's arm moves: the arm driver's last setpoint
@@ -285,48 +312,20 @@ fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_came
 #[test]
 fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
     let dir = scratch("real-rig-s1-stop");
-    let link = dir.join("fingers.pty");
-    let (egm_port, camera_port, smart_camera) = (free_udp_port(), free_udp_port(), free_udp_port());
-    let robot_config = serde_json::json!({
-        "servo_bus": { "pty_link": link },
-        "smart_camera": { "bind": smart_camera.to_string() },
-    });
-    let robot = HandRig::start("reals1stop", &[("simulator", &robot_config.to_string())]);
+    let robot = S1Robot::start(&dir, "reals1stop", false);
     // The controller at its 4 ms cycle, as a real one runs: a motion takes its time.
     let controller = temper_egm::EmulatedController::spawn(
         temper_egm::ControllerConfig::default(),
         temper_egm::EmulatorLink {
             bind: "127.0.0.1:0".parse().unwrap(),
-            sensor: egm_port,
+            sensor: robot.egm_port,
             lockstep: false,
             timing: false,
         },
         |_| {},
     )
     .unwrap();
-    let start = std::time::Instant::now();
-    let pty = loop {
-        if let Ok(text) = std::fs::read_to_string(&link)
-            && text.ends_with('\n')
-        {
-            break text.trim().to_string();
-        }
-        assert!(start.elapsed() < Duration::from_secs(30), "no pty link");
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let exp = dir.join("lab.toml");
-    std::fs::write(
-        &exp,
-        format!(
-            "name = \"lab-s1\"\nkind = \"coin\"\nseed = 5\n[coin]\nepsilon = [0.3]\nseeds = 1\n\
-             episodes = 500\n\n[[rigs]]\nid = \"hand0\"\nkind = \"real\"\npresent = \"fixed\"\n\
-             [rigs.gripper.bus]\nport = \"{pty}\"\nbaud = 57600\nprotocol = 1\n\
-             reply_timeout_ms = 50\nretries = 1\naddresses = {{ clock = 248 }}\n\
-             [rigs.camera.udp]\nbind = \"{camera_port}\"\ntrigger = \"{smart_camera}\"\n\
-             [rigs.arm]\nkind = \"abb-egm\"\nbind = \"{egm_port}\"\ncontroller = \"127.0.0.1\"\n"
-        ),
-    )
-    .unwrap();
+    let exp = robot.experiment(&dir, 500, 10);
     let mut cmd = temper();
     cmd.arg("run")
         .arg(&exp)
@@ -381,5 +380,5 @@ fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
         held.joints
     );
     drop(controller);
-    robot.stop();
+    robot.robot.stop();
 }

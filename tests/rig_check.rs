@@ -191,13 +191,6 @@ fn controller(
     .unwrap()
 }
 
-fn free_udp_port() -> std::net::SocketAddr {
-    std::net::UdpSocket::bind("127.0.0.1:0")
-        .unwrap()
-        .local_addr()
-        .unwrap()
-}
-
 #[test]
 fn the_arm_check_passes_on_the_emulated_controller_and_names_one_that_never_answers() {
     let dir = scratch("rig-check-egm");

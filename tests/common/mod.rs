@@ -9,6 +9,14 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+/// A free UDP port on loopback (bound, read, released: the test's peer binds it next).
+pub fn free_udp_port() -> std::net::SocketAddr {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+}
+
 /// The `temper` binary that `cargo test` built.
 pub fn temper() -> Command {
     Command::new(env!("CARGO_BIN_EXE_temper"))
