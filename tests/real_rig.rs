@@ -311,8 +311,19 @@ fn an_s1_experiment_runs_on_a_real_rig_of_egm_arm_dynamixel_gripper_and_udp_came
 /// and the controller's EGM times out and holds there. The test plays the controller itself.
 #[test]
 fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
-    let dir = scratch("real-rig-s1-stop");
-    let robot = S1Robot::start(&dir, "reals1stop", false);
+    stop_mid_motion("reals1int", libc::SIGINT);
+}
+
+/// The same when the orchestrator dies (kill -9): its actors get SIGTERM from the kernel (their
+/// parent-death signal) and stop as on Ctrl-C.
+#[test]
+fn a_killed_orchestrator_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
+    stop_mid_motion("reals1kill", libc::SIGKILL);
+}
+
+fn stop_mid_motion(tag: &str, signal: i32) {
+    let dir = scratch(tag);
+    let robot = S1Robot::start(&dir, tag, false);
     // The controller at its 4 ms cycle, as a real one runs: a motion takes its time.
     let controller = temper_egm::EmulatedController::spawn(
         temper_egm::ControllerConfig::default(),
@@ -351,8 +362,12 @@ fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
         std::thread::sleep(Duration::from_millis(2));
     }
     std::thread::sleep(Duration::from_millis(60));
-    orch.signal(libc::SIGINT);
+    orch.signal(signal);
     orch.wait_for(Duration::from_secs(60));
+    let start = std::time::Instant::now();
+    while !processes_with_arg(&domain).is_empty() && start.elapsed() < Duration::from_secs(30) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
     assert!(
         processes_with_arg(&domain).is_empty(),
         "a process of the run is left"
@@ -381,4 +396,9 @@ fn ctrl_c_mid_motion_leaves_the_irb_140_holding_and_its_stream_stopped() {
     );
     drop(controller);
     robot.robot.stop();
+    if signal == libc::SIGINT {
+        assert_eq!(shm_left(&domain), Vec::<String>::new());
+    }
+    // A killed orchestrator's own files are the next start's to clean; the test's, here.
+    remove_global_mgmt(&domain);
 }
