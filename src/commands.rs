@@ -8,28 +8,9 @@ use temper_orchestrator::cluster::agent::{self as cluster_agent, AgentError, Age
 use temper_orchestrator::deployment::{self, Outcome};
 use temper_orchestrator::experiment::Experiment;
 use temper_orchestrator::reports;
-use temper_protocol::control::ActorKind;
 use temper_runtime::ActorArgs;
-use temper_runtime::shutdown::Shutdown;
 
 use crate::cli::{Command, RecordAction, RigAction};
-
-fn run_actor(kind: ActorKind, args: &ActorArgs) -> anyhow::Result<()> {
-    match kind {
-        ActorKind::Simulator => temper_simulator::run(args),
-        ActorKind::GripperDriver => temper_gripper_driver::run(args),
-        ActorKind::ArmDriver => temper_arm_driver::run(args),
-        ActorKind::Camera => temper_camera::run(args),
-        ActorKind::Learner => temper_learner::run(args),
-        ActorKind::Perception => temper_perception::run(args),
-        ActorKind::GraspPlanning => temper_grasp_planning::run(args),
-        ActorKind::Presenter => temper_orchestrator::deployment::presenter::run(args),
-        ActorKind::Recorder => temper_recorder::run(args),
-        ActorKind::Orchestrator => {
-            anyhow::bail!("`orchestrator` is the control plane, not an actor: use `temper run`")
-        }
-    }
-}
 
 pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
     match command {
@@ -85,23 +66,8 @@ pub(crate) fn run_command(command: Command) -> anyhow::Result<ExitCode> {
                 protocol_version: as_protocol_version,
                 spin: Duration::from_micros(spin_us),
             };
-            // Handlers first, so a stop request is seen however early it comes.
-            let _ = Shutdown::install();
-            match run_actor(kind, &args) {
-                // Stopped by SIGINT/SIGTERM, possibly in the middle of starting: a clean stop.
-                Err(e) if Shutdown::signalled() => {
-                    tracing::info!(
-                        "{kind} of {} stopped: {}",
-                        args.rig,
-                        crate::cli::told_once(&e)
-                    );
-                    Ok(ExitCode::SUCCESS)
-                }
-                result => {
-                    result.map_err(|e| e.context(format!("actor {kind} of {}", args.rig)))?;
-                    Ok(ExitCode::SUCCESS)
-                }
-            }
+            deployment::actor::serve_actor(kind, &args)?;
+            Ok(ExitCode::SUCCESS)
         }
         Command::Run {
             experiment,

@@ -10,6 +10,8 @@
 //!
 //! Dependencies: `pyo3` (abi3 from CPython 3.9, one wheel for every later version).
 
+mod rig;
+
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use rand::RngExt;
@@ -101,10 +103,36 @@ fn coin_episode_seed(run_seed: u64, phase_name: &str, index: u32) -> PyResult<u6
     Ok(coin_params(run_seed).episode_seed(phase(phase_name)?, index))
 }
 
+/// Table III's reward of one action: −1, and −10 per finger it pushed past its closed limit.
+#[pyfunction]
+fn coin_step_reward(clamped: [bool; 2]) -> f64 {
+    temper_coin::reward::step_reward(clamped)
+}
+
+/// How an S1 episode ended and Table III's terminal reward, from whether both fingers are
+/// closed and whether the camera still sees the coin.
+#[pyfunction]
+fn coin_terminal(closed: bool, coin_detected: bool) -> (String, f64) {
+    let (ending, reward) = temper_coin::reward::terminal(closed, coin_detected);
+    // Its journal name (`closed-coin-there`, …).
+    let name = serde_json::to_value(ending)
+        .ok()
+        .and_then(|v| v.as_str().map(String::from))
+        .unwrap_or_default();
+    (name, reward)
+}
+
 /// The `temper._native` module.
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PolicyRng>()?;
+    m.add_class::<rig::CoinRig>()?;
+    m.add("RigFault", m.py().get_type::<rig::RigFault>())?;
+    m.add_function(wrap_pyfunction!(rig::run_actor, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::remove_domain_files, m)?)?;
+    m.add_function(wrap_pyfunction!(rig::domain_files, m)?)?;
+    m.add_function(wrap_pyfunction!(coin_step_reward, m)?)?;
+    m.add_function(wrap_pyfunction!(coin_terminal, m)?)?;
     m.add_function(wrap_pyfunction!(run_seed, m)?)?;
     m.add_function(wrap_pyfunction!(coin_policy_seed, m)?)?;
     m.add_function(wrap_pyfunction!(coin_episode_seed, m)?)?;

@@ -1,5 +1,7 @@
 """temper for Python: read an experiment's results, and temper's seeded random stream.
 
+- ``gymnasium.make("temper/CoinGrasp-v0")``: S1 on a simulated rig of its own (its processes,
+  its own domain), stopped by ``close()``; ``temper.RigFault`` names a rig's fault.
 - ``temper.read(dir)``: the results of ``temper run`` in ``dir`` (its journal and summaries) as
   pandas DataFrames, with no server needed.
 - ``temper.PolicyRng(seed)``: temper's seeded, portable random stream, drawing as the built-in
@@ -17,7 +19,15 @@ from ._native import (
     run_seed,
 )
 from . import _native
+from ._native import RigFault
 from .results import Results, read
+
+try:
+    import gymnasium as _gym
+except ImportError:  # the environments need Gymnasium; reading results does not
+    _gym = None
+else:
+    _gym.register(id="temper/CoinGrasp-v0", entry_point="temper.envs.coin:CoinGraspEnv")
 
 #: S1's Table V parameters, as the built-in learner's defaults.
 TABLE_V = {
@@ -32,6 +42,7 @@ __all__ = [
     "PROTOCOL_VERSION",
     "PolicyRng",
     "Results",
+    "RigFault",
     "TABLE_V",
     "coin_episode_seed",
     "coin_policy_seed",

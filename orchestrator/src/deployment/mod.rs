@@ -10,6 +10,7 @@
 //! - [`processes`], [`control_plane`]: the process table and the orchestrator's endpoint.
 //! - [`rig_setup`], [`real_rig`], [`servo_bus`], [`presenter`]: what each actor is told.
 
+pub mod actor;
 pub mod control_plane;
 pub mod presenter;
 pub mod processes;
