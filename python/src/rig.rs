@@ -150,6 +150,23 @@ impl CoinRig {
         finger_dict(py, &f)
     }
 
+    /// Times `n` steps of `action` made from Rust, as the built-in learner makes them, ns each:
+    /// the baseline of a benchmark of the same steps made from Python.
+    fn time_steps(&mut self, n: usize, action: usize) -> PyResult<Vec<u64>> {
+        let a = *FingerAction::ALL.get(action).ok_or_else(|| {
+            PyValueError::new_err(format!("action {action} is not one of Table I's 0, 1, 2"))
+        })?;
+        self.with(|r| {
+            (0..n)
+                .map(|_| {
+                    let t = std::time::Instant::now();
+                    r.step(a).map(|_| t.elapsed().as_nanos() as u64)
+                })
+                .collect::<Result<Vec<u64>, _>>()
+        })?
+        .map_err(fault)
+    }
+
     /// Closes the links (and the learner's node on the domain).
     fn close(&mut self) {
         self.rig = None;
