@@ -10,6 +10,7 @@
 //!
 //! Dependencies: `pyo3` (abi3 from CPython 3.9, one wheel for every later version).
 
+mod experiment;
 mod rig;
 
 use pyo3::exceptions::PyValueError;
@@ -129,6 +130,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<rig::CoinRig>()?;
     m.add("RigFault", m.py().get_type::<rig::RigFault>())?;
     m.add_function(wrap_pyfunction!(rig::run_actor, m)?)?;
+    m.add_function(wrap_pyfunction!(experiment::run_experiment, m)?)?;
     m.add_function(wrap_pyfunction!(rig::remove_domain_files, m)?)?;
     m.add_function(wrap_pyfunction!(rig::domain_files, m)?)?;
     m.add_function(wrap_pyfunction!(coin_step_reward, m)?)?;

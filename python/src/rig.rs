@@ -175,18 +175,20 @@ impl CoinRig {
 
 /// Runs one actor of `kind` in this process until it stops (`python -m temper._actor`).
 #[pyfunction]
-#[pyo3(signature = (kind, domain, rig, config = None))]
+#[pyo3(signature = (kind, domain, rig, config = None, spin_us = 0))]
 pub fn run_actor(
     py: Python<'_>,
     kind: &str,
     domain: String,
     rig: String,
     config: Option<String>,
+    spin_us: u64,
 ) -> PyResult<()> {
     let kind = ActorKind::from_name(kind)
         .ok_or_else(|| PyValueError::new_err(format!("{kind:?} is not an actor kind")))?;
     let args = ActorArgs {
         config,
+        spin: Duration::from_micros(spin_us),
         ..ActorArgs::new(&domain, &rig)
     };
     temper_runtime::logging::init();

@@ -2,6 +2,8 @@
 
 - ``gymnasium.make("temper/CoinGrasp-v0")``: S1 on a simulated rig of its own (its processes,
   its own domain), stopped by ``close()``; ``temper.RigFault`` names a rig's fault.
+- ``temper.submit(experiment)``: runs an experiment, returning a handle that streams its
+  records, cancels it and gives its result; ``temper.resume(out)`` goes on with one.
 - ``temper.read(dir)``: the results of ``temper run`` in ``dir`` (its journal and summaries) as
   pandas DataFrames, with no server needed.
 - ``temper.PolicyRng(seed)``: temper's seeded, portable random stream, drawing as the built-in
@@ -20,6 +22,7 @@ from ._native import (
 )
 from . import _native
 from ._native import RigFault
+from .experiments import Handle, Result, resume, submit
 from .results import Results, read
 
 try:
@@ -41,11 +44,15 @@ TABLE_V = {
 __all__ = [
     "PROTOCOL_VERSION",
     "PolicyRng",
+    "Handle",
+    "Result",
     "Results",
     "RigFault",
     "TABLE_V",
     "coin_episode_seed",
     "coin_policy_seed",
     "read",
+    "resume",
     "run_seed",
+    "submit",
 ]

@@ -1,5 +1,5 @@
 """One temper actor in this process: ``python -m temper._actor KIND --domain D --rig R
-[--config JSON]``, as ``temper actor`` runs it (the Python package starts its rigs' processes
+[--config JSON] [--spin-us N]``, as ``temper actor`` runs it (the Python package starts its rigs' processes
 this way, so it needs no ``temper`` binary)."""
 
 import argparse
@@ -14,9 +14,10 @@ def main(argv=None):
     p.add_argument("--domain", required=True)
     p.add_argument("--rig", required=True)
     p.add_argument("--config")
+    p.add_argument("--spin-us", type=int, default=0)
     a = p.parse_args(argv)
     try:
-        _native.run_actor(a.kind, a.domain, a.rig, a.config)
+        _native.run_actor(a.kind, a.domain, a.rig, a.config, a.spin_us)
     except (RuntimeError, ValueError) as e:
         print(f"temper: error: {e}", file=sys.stderr)
         return 1

@@ -182,8 +182,9 @@ impl Processes {
         if let Some(host) = &placement.host {
             return self.spawn_remote(host, kind, rig, config_json, placement, purpose);
         }
-        let exe = std::env::current_exe()?;
-        let mut cmd = tokio::process::Command::new(exe);
+        let (program, prefix) = actor_command()?;
+        let mut cmd = tokio::process::Command::new(program);
+        cmd.args(prefix);
         if !placement.cpus.is_empty() {
             let set = affinity(&placement.cpus)?;
             // SAFETY: between fork and exec the closure only calls sched_setaffinity(2), which
@@ -195,7 +196,6 @@ impl Processes {
         let spin_us = placement.spin_us.to_string();
         let mut child = cmd
             .args([
-                "actor",
                 kind.name(),
                 "--domain",
                 &self.domain,
@@ -529,6 +529,29 @@ pub fn describe_status(status: &ExitStatus) -> String {
         (Some(c), _) => format!("exit code {c}"),
         (None, Some(s)) => format!("killed by signal {s}"),
         _ => "unknown status".into(),
+    }
+}
+
+/// The environment variable naming the command that runs an actor, as a JSON array
+/// (`["/usr/bin/python3", "-m", "temper._actor"]`: the Python package's orchestrator runs its
+/// actors in Python processes); unset: this executable's `actor` subcommand.
+pub const ACTOR_COMMAND_ENV: &str = "TEMPER_ACTOR_COMMAND";
+
+/// The program that runs an actor and the arguments before its kind.
+fn actor_command() -> anyhow::Result<(std::path::PathBuf, Vec<String>)> {
+    match std::env::var(ACTOR_COMMAND_ENV) {
+        Ok(json) => {
+            let words: Vec<String> = serde_json::from_str(&json).map_err(|e| {
+                anyhow::anyhow!(
+                    "{ACTOR_COMMAND_ENV} = {json:?} is not a JSON array of strings: {e}"
+                )
+            })?;
+            let (program, rest) = words
+                .split_first()
+                .ok_or_else(|| anyhow::anyhow!("{ACTOR_COMMAND_ENV} is an empty command"))?;
+            Ok((program.into(), rest.to_vec()))
+        }
+        Err(_) => Ok((std::env::current_exe()?, vec!["actor".into()])),
     }
 }
 
