@@ -125,3 +125,16 @@ def test_sigint_of_the_python_process_leaves_nothing_behind(tmp_path):
         if p.poll() is None:
             p.kill()
     assert gone(pids, domain), _native.domain_files(domain)
+
+
+def test_a_rig_fault_surfaces_as_an_exception_naming_the_device():
+    with gym.make("temper/CoinGrasp-v0", reply_s=1.0) as e:
+        rig = e.unwrapped.rig
+        e.reset(seed=1)
+        # The gripper driver dies: the next step's request has no one to answer it.
+        gripper = rig.pids()[1]
+        os.kill(gripper, signal.SIGKILL)
+        while os.path.exists(f"/proc/{gripper}") and not zombie(gripper):
+            time.sleep(0.01)
+        with pytest.raises(temper.RigFault, match="gripper"):
+            e.step(2)

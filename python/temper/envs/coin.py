@@ -26,11 +26,12 @@ NO_COIN = np.zeros(3, dtype=np.float32)
 
 class CoinGraspEnv(gym.Env):
     """S1 on a rig: by default a simulated rig of its own, started here and stopped by
-    ``close()`` (or at the interpreter's exit)."""
+    ``close()`` (or at the interpreter's exit). A device that does not answer within
+    ``reply_s`` raises :class:`temper.RigFault`, as any device fault does."""
 
     metadata = {"render_modes": []}
 
-    def __init__(self, epochs=_native.TABLE_V_EPOCHS, rig=None):
+    def __init__(self, epochs=_native.TABLE_V_EPOCHS, rig=None, reply_s=10.0):
         if not (isinstance(epochs, int) and epochs >= 1):
             raise ValueError(f"epochs = {epochs!r} must be a positive integer")
         self.observation_space = spaces.Dict(
@@ -49,7 +50,7 @@ class CoinGraspEnv(gym.Env):
         self.rig = rig if rig is not None else SimRig()
         self._links = None
         try:
-            self._links = self.rig.links()
+            self._links = self.rig.links(reply_s=reply_s)
         except BaseException:
             if self._own:
                 self.rig.close()
