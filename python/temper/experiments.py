@@ -90,10 +90,17 @@ class Handle:
     def cancel(self, timeout_s=60):
         """Stops the experiment (SIGINT, as Ctrl-C): every process stops and the journal keeps
         what finished. Returns its :class:`Result`."""
-        if self.running():
+        end = time.monotonic() + timeout_s
+        while self.running() and time.monotonic() < end:
             self._cancelled = True
+            # Again every half second: an orchestrator still starting takes SIGINT only once
+            # its supervisor listens (before, the signal is ignored); later ones are no-ops.
             self._proc.send_signal(signal.SIGINT)
-        return self.result(timeout_s)
+            try:
+                self._proc.wait(timeout=0.5)
+            except subprocess.TimeoutExpired:
+                pass
+        return self.result(max(0.0, end - time.monotonic()))
 
     def result(self, timeout_s=None):
         """Waits for the end; returns the :class:`Result`."""

@@ -3,12 +3,12 @@ order; cancel() stops the experiment cleanly (no process, no shared memory) and 
 to the same results as an uninterrupted run; a failure is its own state, with its reason."""
 
 import os
-import subprocess
 import time
 
 import pytest
 
 import temper
+from conftest import temper_run
 from temper import _native
 
 EXPERIMENT = """
@@ -54,14 +54,9 @@ def test_stream_delivers_every_record_exactly_once_in_journal_order(tmp_path):
 
 def test_cancel_stops_cleanly_and_resume_goes_on_to_the_same_results(temper_bin, tmp_path):
     text = EXPERIMENT.format(episodes=300)
-    exp = tmp_path / "exp.toml"
-    exp.write_text(text)
-    subprocess.run(
-        [temper_bin, "run", str(exp), "--out", str(tmp_path / "reference")],
-        check=True, capture_output=True, timeout=600,
-    )
-    out = tmp_path / "out"
-    h = temper.submit(exp, out=out)
+    reference = temper_run(temper_bin, text, tmp_path)
+    out = tmp_path / "submitted"
+    h = temper.submit(text, out=out)
     domain = f"temper_{h.pid}_e0_"
     episodes = 0
     for e in h.stream():
@@ -79,9 +74,7 @@ def test_cancel_stops_cleanly_and_resume_goes_on_to_the_same_results(temper_bin,
     assert 30 <= len(kept) < 4 * 302
     with temper.resume(out) as again:
         assert again.result().state == "finished"
-    assert (out / "coin_summary.csv").read_bytes() == (
-        tmp_path / "reference" / "coin_summary.csv"
-    ).read_bytes()
+    assert (out / "coin_summary.csv").read_bytes() == (reference / "coin_summary.csv").read_bytes()
 
 
 def test_a_failure_is_its_own_state_with_its_reason(tmp_path):

@@ -4,12 +4,11 @@ same per-episode returns as the built-in S1 learner run by `temper run`: the env
 rig, and the package's stream draws what the Rust learner draws."""
 
 import importlib.util
-import subprocess
 
 import gymnasium as gym
 
 import temper
-from conftest import REPO
+from conftest import REPO, temper_run
 
 EXPERIMENT = """
 name = "py-q"
@@ -36,15 +35,7 @@ def load_example():
 
 
 def test_the_python_q_learner_gets_the_built_in_learners_returns(temper_bin, tmp_path):
-    exp = tmp_path / "q.toml"
-    exp.write_text(EXPERIMENT)
-    subprocess.run(
-        [temper_bin, "run", str(exp), "--out", str(tmp_path / "out")],
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
-    journal = temper.read(tmp_path / "out").episodes()
+    journal = temper.read(temper_run(temper_bin, EXPERIMENT, tmp_path)).episodes()
     rust = [(e.phase, e.episode, e.episode_return) for e in journal.itertuples()]
     assert len(rust) == 44
     with gym.make("temper/CoinGrasp-v0") as env:

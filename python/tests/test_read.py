@@ -1,12 +1,11 @@
 """temper.read on the output of a real `temper run`: the journal's episodes as a DataFrame,
 with the seeds the package derives, and the summary; bad folders are refused by name."""
 
-import subprocess
-
 import pandas as pd
 import pytest
 
 import temper
+from conftest import temper_run
 
 EXPERIMENT = """
 name = "py-read"
@@ -25,16 +24,7 @@ kind = "sim"
 
 @pytest.fixture(scope="module")
 def out(temper_bin, tmp_path_factory):
-    d = tmp_path_factory.mktemp("read")
-    exp = d / "exp.toml"
-    exp.write_text(EXPERIMENT)
-    subprocess.run(
-        [temper_bin, "run", str(exp), "--out", str(d / "out")],
-        check=True,
-        capture_output=True,
-        timeout=300,
-    )
-    return d / "out"
+    return temper_run(temper_bin, EXPERIMENT, tmp_path_factory.mktemp("read"))
 
 
 def test_episodes_are_every_journaled_episode_with_the_seeds_the_package_derives(out):
