@@ -540,24 +540,49 @@ pub const ACTOR_COMMAND_ENV: &str = "TEMPER_ACTOR_COMMAND";
 /// The program that runs an actor and the arguments before its kind.
 fn actor_command() -> anyhow::Result<(std::path::PathBuf, Vec<String>)> {
     match std::env::var(ACTOR_COMMAND_ENV) {
-        Ok(json) => {
-            let words: Vec<String> = serde_json::from_str(&json).map_err(|e| {
-                anyhow::anyhow!(
-                    "{ACTOR_COMMAND_ENV} = {json:?} is not a JSON array of strings: {e}"
-                )
-            })?;
-            let (program, rest) = words
-                .split_first()
-                .ok_or_else(|| anyhow::anyhow!("{ACTOR_COMMAND_ENV} is an empty command"))?;
-            Ok((program.into(), rest.to_vec()))
-        }
+        Ok(json) => parse_actor_command(&json),
         Err(_) => Ok((std::env::current_exe()?, vec!["actor".into()])),
     }
+}
+
+/// [`ACTOR_COMMAND_ENV`]'s value as a program and its first arguments.
+fn parse_actor_command(json: &str) -> anyhow::Result<(std::path::PathBuf, Vec<String>)> {
+    let words: Vec<String> = serde_json::from_str(json).map_err(|e| {
+        anyhow::anyhow!("{ACTOR_COMMAND_ENV} = {json:?} is not a JSON array of strings: {e}")
+    })?;
+    let (program, rest) = words
+        .split_first()
+        .ok_or_else(|| anyhow::anyhow!("{ACTOR_COMMAND_ENV} is an empty command"))?;
+    Ok((program.into(), rest.to_vec()))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_actor_command_is_a_json_array_and_a_bad_one_is_named() {
+        let (p, rest) =
+            parse_actor_command(r#"["/usr/bin/python3", "-m", "temper._actor"]"#).unwrap();
+        assert_eq!(
+            (p.to_str(), rest),
+            (
+                Some("/usr/bin/python3"),
+                vec!["-m".into(), "temper._actor".into()]
+            )
+        );
+        let e = parse_actor_command("python3 -m temper._actor")
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.starts_with(
+                "TEMPER_ACTOR_COMMAND = \"python3 -m temper._actor\" is not a JSON array"
+            ),
+            "{e}"
+        );
+        let e = parse_actor_command("[]").unwrap_err().to_string();
+        assert_eq!(e, "TEMPER_ACTOR_COMMAND is an empty command");
+    }
 
     #[test]
     fn a_remote_start_ships_fixtures_read_once_its_checkpoint_fresh_and_never_the_output_folder() {
