@@ -44,8 +44,10 @@ class Result:
 class Handle:
     """A submitted experiment."""
 
-    def __init__(self, experiment, out, resume):
+    def __init__(self, experiment, out, resume, temporary=None):
         self.out = os.fspath(out)
+        # The experiment's text, written for the orchestrator (it copies it into `out`).
+        self._temporary = temporary
         self.log_path = self.out + ".log"
         self._log = open(self.log_path, "ab")
         args = [sys.executable, "-m", "temper._run", os.fspath(experiment), "--out", self.out]
@@ -105,6 +107,8 @@ class Handle:
     def result(self, timeout_s=None):
         """Waits for the end; returns the :class:`Result`."""
         rc = self._proc.wait(timeout=timeout_s)
+        if self._temporary and os.path.exists(self._temporary):
+            os.remove(self._temporary)
         if rc == 0:
             state, reason = "finished", None
         elif rc == INTERRUPTED or self._cancelled:
@@ -140,14 +144,14 @@ def submit(experiment, out=None, resume=False):
         out = os.path.join(tempfile.mkdtemp(prefix="temper-"), "out")
     out = os.fspath(out)
     path = os.fspath(experiment) if isinstance(experiment, os.PathLike) else experiment
-    if not (isinstance(path, str) and "\n" not in path and os.path.isfile(path)):
-        text = experiment if isinstance(experiment, str) else None
-        if text is None:
-            raise TypeError(f"experiment {experiment!r} is neither a file nor TOML text")
-        fd, path = tempfile.mkstemp(prefix="temper-experiment-", suffix=".toml")
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-    return Handle(path, out, resume)
+    if isinstance(path, str) and "\n" not in path and os.path.isfile(path):
+        return Handle(path, out, resume)
+    if not isinstance(experiment, str) or "\n" not in experiment:
+        raise TypeError(f"experiment {experiment!r} is neither an experiment file nor TOML text")
+    fd, path = tempfile.mkstemp(prefix="temper-experiment-", suffix=".toml")
+    with os.fdopen(fd, "w") as f:
+        f.write(experiment)
+    return Handle(path, out, resume, temporary=path)
 
 
 def resume(out):

@@ -90,5 +90,7 @@ def test_a_handle_cancels_at_the_end_of_its_block(tmp_path):
         next(h.stream())
     assert not h.running()
     assert h.result().state == "cancelled"
-    with pytest.raises(TypeError, match="neither a file nor TOML text"):
+    with pytest.raises(TypeError, match="neither an experiment file nor TOML text"):
         temper.submit(42)
+    with pytest.raises(TypeError, match="neither an experiment file nor TOML text"):
+        temper.submit(tmp_path / "missing.toml")
