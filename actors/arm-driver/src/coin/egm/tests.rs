@@ -113,10 +113,12 @@ fn paced_at_the_controllers_cycle_a_motion_gets_there_too() {
     let r = rig(Vec::new(), false);
     let mut a = arm(&r.cfg);
     let to = [5.0, 0.0, 0.0, 0.0, 85.0, 0.0];
-    let start = Instant::now();
+    let before = r.controller.counts().feedbacks;
     assert_eq!(a.move_joints(to).unwrap(), to);
-    // A 5° motion at 50 °/s peak takes ~0.16 s of controller time, here in wall time.
-    assert!(start.elapsed() > Duration::from_millis(100));
+    // Counted on the controller's clock, not the wall's: a 5° motion at 50 °/s peak lasts
+    // π/2 · 5/50 s = 0.157 s, at least 39 cycles of 4 ms, each one feedback.
+    let cycles = r.controller.counts().feedbacks - before;
+    assert!(cycles >= 39, "{cycles} cycles");
 }
 
 #[test]
