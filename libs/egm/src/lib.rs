@@ -35,6 +35,6 @@ pub use emulator::{EmulatedController, EmulatorLink, SetpointTiming};
 pub use fault::ControllerFault;
 pub use stream::{Follower, JointMove, MotionFault, Next, StreamConfig};
 pub use wire::{
-    ControllerState, Egm, Feedback, JointsDeg, Motors, Rapid, Setpoint, WireError, decode_feedback,
-    decode_setpoint, encode_feedback, encode_setpoint,
+    ControllerState, Egm, Feedback, JointsDeg, Motors, Rapid, Setpoint, SetpointEncoder, WireError,
+    decode_feedback, decode_setpoint, encode_feedback, encode_setpoint,
 };

@@ -263,12 +263,49 @@ pub fn decode_feedback(bytes: &[u8]) -> Result<Feedback, WireError> {
 
 /// The sensor's datagram for `s` (a correction message with a planned joint position).
 pub fn encode_setpoint(s: &Setpoint) -> Vec<u8> {
-    let msg = EgmSensor {
-        header: Some(header(s.seq, s.time_ms, MessageType::MsgtypeCorrection)),
-        planned: Some(EgmPlanned::joints(s.joints_deg, clock(s.time_ms))),
-        speed_ref: None,
-    };
-    msg.encode_to_vec()
+    SetpointEncoder::default().encode(s).to_vec()
+}
+
+/// Encodes setpoints into one message and one buffer it keeps, so the stream allocates
+/// nothing per cycle once the first is out.
+#[derive(Debug)]
+pub struct SetpointEncoder {
+    msg: EgmSensor,
+    buf: Vec<u8>,
+}
+
+impl Default for SetpointEncoder {
+    fn default() -> Self {
+        Self {
+            msg: EgmSensor {
+                header: Some(header(0, 0, MessageType::MsgtypeCorrection)),
+                planned: Some(EgmPlanned::joints([0.0; 6], clock(0))),
+                speed_ref: None,
+            },
+            buf: Vec::with_capacity(MAX_DATAGRAM),
+        }
+    }
+}
+
+impl SetpointEncoder {
+    /// The datagram for `s`, valid until the next call.
+    pub fn encode(&mut self, s: &Setpoint) -> &[u8] {
+        if let Some(h) = self.msg.header.as_mut() {
+            h.seqno = Some(s.seq);
+            h.tm = Some(s.time_ms);
+        }
+        if let Some(p) = self.msg.planned.as_mut() {
+            if let Some(j) = p.joints.as_mut() {
+                j.joints.clear();
+                j.joints.extend_from_slice(&s.joints_deg);
+            }
+            p.time = Some(clock(s.time_ms));
+        }
+        self.buf.clear();
+        // A Vec grows as needed: encoding into one cannot fail.
+        let _ = self.msg.encode(&mut self.buf);
+        &self.buf
+    }
 }
 
 /// Reads a sensor's datagram: a correction message with six finite planned joints.
@@ -318,6 +355,16 @@ mod tests {
             joints_deg: Q,
         };
         assert_eq!(decode_setpoint(&encode_setpoint(&s)), Ok(s));
+        // One encoder, many setpoints: each datagram is its own setpoint's.
+        let mut e = SetpointEncoder::default();
+        for k in 0..3u32 {
+            let next = Setpoint {
+                seq: k,
+                time_ms: 4 * k,
+                joints_deg: [f64::from(k); 6],
+            };
+            assert_eq!(decode_setpoint(e.encode(&next)), Ok(next));
+        }
         assert!(encode_feedback(&f).len() < MAX_DATAGRAM);
     }
 

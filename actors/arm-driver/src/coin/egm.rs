@@ -20,8 +20,8 @@ use temper_egm::fault::ControllerFault;
 use temper_egm::tool::tool_position;
 use temper_egm::wire::MAX_DATAGRAM;
 use temper_egm::{
-    Feedback, Follower, JointsDeg, MotionFault, Next, Setpoint, StreamConfig, decode_feedback,
-    encode_setpoint,
+    Feedback, Follower, JointsDeg, MotionFault, Next, Setpoint, SetpointEncoder, StreamConfig,
+    decode_feedback,
 };
 
 use crate::backend::BackendFault;
@@ -304,6 +304,7 @@ fn serve(socket: UdpSocket, peer: Peer, cfg: &StreamConfig, shared: &Shared) {
     let mut buf = [0u8; MAX_DATAGRAM];
     let mut last_valid = Instant::now();
     let mut seq = 0u32;
+    let mut encoder = SetpointEncoder::default();
     let mut warned = 0;
     while !shared.stop.load(Ordering::Relaxed) {
         match socket.recv_from(&mut buf) {
@@ -323,7 +324,7 @@ fn serve(socket: UdpSocket, peer: Peer, cfg: &StreamConfig, shared: &Shared) {
                                 time_ms: fb.time_ms,
                                 joints_deg: q,
                             };
-                            match socket.send_to(&encode_setpoint(&sp), from) {
+                            match socket.send_to(encoder.encode(&sp), from) {
                                 Ok(_) => shared.lock().sent += 1,
                                 Err(e) => tracing::warn!("EGM setpoint to {from}: {e}"),
                             }
